@@ -1,23 +1,37 @@
 """One emulated FCC lane as its own process: its buses, its clock, its health on zenoh.
 
 The body of ``hilbench fcc --lane B --scenario S``. The lane opens one python-can bus per
-sensor lane of its group (see ``bench.lanes.channels``), then every FCC period on its own
-clock (``WallClock``, or ``ScaledClock(rate)`` for the slow-clock fault) it
+sensor lane of its group (see ``bench.lanes.channels``). Its frame is triggered by its inputs,
+as an FCC synchronised to its sensors' data-ready is: it blocks on the buses, feeding every
+frame to its own integrity-checking ``LaneReceiver``, until
 
-1. drains every bus into its own integrity-checking ``LaneReceiver``s,
-2. steps its ``FccLane`` on the newest valid samples and the pilot controls of its own bus
+* every sensor lane of its group has delivered a new sample, or its own sensor lane has and
+  the others stayed silent for a grace of a quarter period (a dead sensor does not hold the
+  frame up), and at least 0.8 of a period has passed on the lane's own clock since its last
+  step (``WallClock``, or ``ScaledClock(rate)`` for the slow-clock fault: a slow lane steps
+  slowly whatever the bench sends); when the AHRS reports faster than the lane computes,
+  samples that came before that 0.8-period mark do not count (the next one is waited for), or
+* 1.5 periods passed without that (the watchdog: the lane steps on what it has, so silent
+  sensors are judged stale),
+
+and then
+
+1. steps its ``FccLane`` on the newest valid samples and the pilot controls of its own bus
    (IDs 400-403, normalised by the actuator limits: ``bench.lanes.pilot``),
-3. sends the command frames on its own lane's bus; their service code is the message code of
+2. sends the command frames on its own lane's bus; their service code is the message code of
    the lane's own AHRS sample, so the bench measures latency on its clock alone,
-4. publishes its health (timing, receiver counters, its ``MonitorReport`` as JSON) on
+3. publishes its health (timing, receiver counters, its ``MonitorReport`` as JSON) on
    ``hilbench/<run>/lanes/<lane>.fcc`` (:func:`health_key`).
 
 Power-up: the lane listens, but votes and monitors nothing until every sensor lane of its
 group has delivered a sample (the bench starts sending after the handshake; judging that
 silence would isolate every sensor before the run began).
 
-Deadlines are absolute (``start + k * period``); cycles missed while the process was stopped
-or starved are skipped and counted, never caught up in a burst. ``READY <lane>`` is printed
+Lateness is from the moment a step was due to its start: from the watchdog, from the 0.8-period
+mark, or from the wake-up that found the inputs complete (so it includes draining the frames
+that woke the lane: about 20 us a frame on ``udp_multicast``). Periods
+missed while the process was stopped or starved are counted as skipped, never caught up in a
+burst. ``READY <lane>`` is printed
 on stdout once the buses and the zenoh session are open (the supervisor's handshake).
 SIGTERM and SIGINT end the loop cleanly; the lane also exits when its parent dies (Linux
 ``PR_SET_PDEATHSIG``, and a parent-pid check every cycle where that is not available).
@@ -62,6 +76,14 @@ SEA_LEVEL_DENSITY_KG_M3 = 1.225
 _PR_SET_PDEATHSIG = 1
 _TIMING_WINDOW = 1000
 """Lateness percentiles are over the last this many cycles."""
+EARLIEST_STEP_PERIODS = 0.8
+"""A lane never steps sooner than this many of its own periods after its last step."""
+INPUT_GRACE_PERIODS = 0.25
+"""How long a lane whose own sensor sample is in waits for the other lanes' samples."""
+WATCHDOG_PERIODS = 1.5
+"""Periods without new inputs after which a lane steps on what it has."""
+MAX_BLOCK_S = 0.001
+"""Longest single wait on a bus (wall seconds): stop requests and parent checks stay prompt."""
 
 
 def health_name(lane: str) -> str:
@@ -131,6 +153,7 @@ class LaneProcess:
         rho = self.aircraft.trim.rho_kg_m3 or SEA_LEVEL_DENSITY_KG_M3
         self.qbar_pa = 0.5 * rho * self.aircraft.trim.U0_m_s**2
         self.period_s = 1.0 / scenario.rates.fcc_hz
+        self.sample_period_s = 1.0 / scenario.rates.ahrs_hz
         self.fcc = FccLane(options.lane, config, self.period_s)
         id_map = load_id_map(configs_dir() / "can" / ID_MAP_FILE_NAME)
         self.encoder = LaneEncoder(id_map, options.lane)
@@ -156,6 +179,7 @@ class LaneProcess:
         self.synchronised = False
         self._slow_fields: dict[str, Any] = {}
         self._lateness: deque[float] = deque(maxlen=_TIMING_WINDOW)
+        self._used_seq: dict[str, int] = {}
 
     def open(self) -> None:
         """Open every bus and the zenoh health publisher (closed again if one fails)."""
@@ -182,35 +206,107 @@ class LaneProcess:
         period = self.period_s
         start = clock.now()
         compute_from = start + self.options.start_delay_s * self.options.clock_rate
-        k = 0
+        last = start - period
         while not stop.stopped:
-            deadline = start + k * period
-            clock.sleep_until(deadline)
+            due = self._wait_until_due(clock, last, stop, parent_pid)
+            if due is None:
+                return
             now = clock.now()
-            late = now - deadline
-            missed = math.floor(late / period)
-            if missed > 0:  # stopped or starved: resume at the current slot, no burst
+            missed = math.floor((now - last) / period) - 1
+            if missed > 0:  # stopped or starved: resume now, no burst
                 self.skipped += missed
                 self.overruns += 1
-                k += missed
-                deadline += missed * period
-                late = now - deadline
-            self._lateness.append(late / self.options.clock_rate)
-            if os.getppid() != parent_pid:
-                return
+            self._lateness.append(max(0.0, now - due) / self.options.clock_rate)
             self.step(now, computing=now >= compute_from)
-            k += 1
+            last = now
 
-    def step(self, now: float, *, computing: bool = True) -> None:
-        """One FCC cycle at lane time ``now`` (see the module docstring)."""
+    def _wait_until_due(
+        self, clock: Clock, last: float, stop: _StopFlag, parent_pid: int
+    ) -> float | None:
+        """Feed frames as they arrive until the next step is due (see the module docstring);
+        returns the lane time it became due, or None when the loop must end."""
+        period = self.period_s
+        rate = self.options.clock_rate
+        own = self.options.lane
+        group = self.fcc.group
+        earliest = last + EARLIEST_STEP_PERIODS * period
+        watchdog = last + WATCHDOG_PERIODS * period
+        # sensors that report faster than the lane computes: a sample that came before the
+        # earliest step time is superseded by the next one, which the lane steps on
+        rebase_at_earliest = self.sample_period_s < EARLIEST_STEP_PERIODS * period
+        own_fresh_at: float | None = None
+        while not stop.stopped and os.getppid() == parent_pid:
+            now = clock.now()
+            if now >= watchdog:
+                return watchdog
+            if rebase_at_earliest:
+                if now < earliest:
+                    timeout = min((earliest - now) / rate, MAX_BLOCK_S)
+                    self._wait_on(own, timeout, clock)
+                    continue
+                self._mark_used(now)
+                rebase_at_earliest = False
+            fresh = self._fresh_lanes(now)
+            if own_fresh_at is None and (own in fresh or own not in group):
+                own_fresh_at = now
+            grace_end = math.inf
+            if own_fresh_at is not None:
+                grace_end = own_fresh_at + INPUT_GRACE_PERIODS * period
+            if len(fresh) == len(group) or now >= grace_end:
+                if now < earliest:
+                    clock.sleep_until(earliest)
+                    return earliest
+                return now
+            missing = next(lane for lane in group if lane not in fresh)
+            self._wait_on(missing, min((min(watchdog, grace_end) - now) / rate, MAX_BLOCK_S), clock)
+        return None
+
+    def _wait_on(self, lane: str, timeout_s: float, clock: Clock) -> None:
+        """Block on ``lane``'s bus for at most ``timeout_s`` wall seconds; feed what came and
+        whatever else that bus holds (the rest of a sample's frames are usually right behind)."""
+        bus = self.buses[lane]
+        message = bus.recv(max(0.0, timeout_s))
+        if message is None:
+            return
+        now = clock.now()
+        feed = self.receivers[lane].feed
+        feed(message, now)
+        while (message := bus.recv(0.0)) is not None:
+            feed(message, now)
+
+    def _mark_used(self, now: float) -> None:
+        """Count the samples at hand as stepped on (only newer ones are fresh)."""
+        for lane in self.fcc.group:
+            sample = self.receivers[lane].latest_ahrs(now)
+            if sample is not None:
+                self._used_seq[lane] = sample.seq
+
+    def _drain(self, now: float) -> None:
+        """Feed every frame waiting on any bus, without blocking."""
         for lane, bus in self.buses.items():
             feed = self.receivers[lane].feed
             while (message := bus.recv(0.0)) is not None:
                 feed(message, now)
+
+    def _fresh_lanes(self, now: float) -> set[str]:
+        """The group's sensor lanes with a valid sample the lane has not stepped on yet."""
+        fresh: set[str] = set()
+        for lane in self.fcc.group:
+            sample = self.receivers[lane].latest_ahrs(now)
+            if sample is not None and sample.seq != self._used_seq.get(lane):
+                fresh.add(lane)
+        return fresh
+
+    def step(self, now: float, *, computing: bool = True) -> None:
+        """One FCC cycle at lane time ``now`` (see the module docstring)."""
+        self._drain(now)
         self.cycles += 1
         samples: dict[str, AhrsSample | None] = {
             lane: self.receivers[lane].latest_ahrs(now) for lane in self.fcc.group
         }
+        for lane, sample in samples.items():
+            if sample is not None:
+                self._used_seq[lane] = sample.seq
         if not self.synchronised and all(sample is not None for sample in samples.values()):
             self.synchronised = True
         if not (computing and self.synchronised):

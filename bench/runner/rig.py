@@ -9,6 +9,7 @@
    commands (the lanes are staggered across the frame, as real lanes are not in step);
 4. at the last phase, the bench reads the commands back, the redundancy manager monitors them
    and drives the lane-summing mechanism, whose output is the next demand for the actuators.
+   Commands of lanes that are not in the bench process are read in every cycle, as they come.
 
 The same code runs in lockstep (``SimClock``) and real time (``WallClock``): only the clock
 differs, so a lockstep run is the real-time run without the waiting.
@@ -210,6 +211,9 @@ class BenchRig:
         for index, lane in enumerate(self.lanes):
             phase = 1 + index % (every - 1) if every > 1 else 0
             self._lanes_in_phase[phase].append(lane)
+        # lanes elsewhere (processes, an external FCC) answer whenever they are done: read
+        # their buses every cycle, so a command is stamped within a cycle of its arrival
+        self._commands_any_time = hosting is not LaneHosting.INLINE
         self._garbage_sent = 0
 
     @property
@@ -247,7 +251,7 @@ class BenchRig:
         lanes_due = self._lanes_in_phase[phase]
         for lane in lanes_due:
             self.lane_outputs[lane] = self._fcc_lanes_step(lane, now)
-        if lanes_due or phase == self._manager_phase:
+        if lanes_due or phase == self._manager_phase or self._commands_any_time:
             self._receive_commands()
         if phase == self._manager_phase:
             self._apply_lane_faults(t_s)

@@ -8,6 +8,7 @@ SIGTERM end a run cleanly: everything recorded so far is flushed and the summary
 
 from __future__ import annotations
 
+import gc
 import math
 import signal
 import time
@@ -98,6 +99,22 @@ def _sigterm_raises() -> Iterator[None]:
         signal.signal(signal.SIGTERM, previous)
 
 
+@contextmanager
+def _setup_frozen() -> Iterator[None]:
+    """Keep the garbage collector off everything built before the loop while it runs.
+
+    A full collection walks every tracked object: with the libraries and the rig loaded one
+    took 90 ms here, ninety late 1 ms cycles. Frozen, a collection sees only what the run
+    itself allocated since.
+    """
+    gc.collect()
+    gc.freeze()
+    try:
+        yield
+    finally:
+        gc.unfreeze()
+
+
 def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunOutcome:
     """Run ``scenario`` as ``options`` say; returns the outcome (never raises on interrupt)."""
     mode = options.mode or scenario.mode
@@ -144,6 +161,7 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
         row = SignalRow(rig.lanes, with_nosas=shadow is not None)
         recorder = RunRecorder(folder, row.columns)
         stack.callback(recorder.close)
+        stack.enter_context(_setup_frozen())
         loop = _RunLoop(
             rig,
             clock,
@@ -207,14 +225,17 @@ def _open_can_logs(
 
 _LOG_BACKLOG = 2000
 """Frames the CAN logs may hold back before they are written whatever the cycle."""
+_LOG_FRAMES_PER_CYCLE = 12
+"""Frames written per cycle outside the AHRS cycles: the triplex sends and receives about 40
+per FCC frame of five cycles, so four cycles of twelve keep up with it."""
 
 
 class _CanLogs:
     """The lane buses' log writers, fed after the fact.
 
-    The AHRS and FCC cycles are the heavy ones, so the frames they send and receive are held
-    and written in the next light cycle (or once ``_LOG_BACKLOG`` are waiting, and at the
-    end): the files are the same, the heavy cycles do not pay for them.
+    The AHRS cycle is the heavy one, so the frames sent and received are held and written a
+    few per cycle in the others (all at once when ``_LOG_BACKLOG`` are waiting, and at the
+    end): the files are the same, no cycle pays for a whole frame's worth of log lines.
     """
 
     def __init__(self, writers: dict[str, list[can.Listener]]) -> None:
@@ -222,7 +243,7 @@ class _CanLogs:
             lane: tuple(writer.on_message_received for writer in lane_writers)
             for lane, lane_writers in writers.items()
         }
-        self._pending: list[tuple[str, can.Message]] = []
+        self._pending: deque[tuple[str, can.Message]] = deque()
 
     @property
     def backlog(self) -> int:
@@ -233,13 +254,15 @@ class _CanLogs:
         """Hold one frame sent or received on ``lane``'s bus for its logs."""
         self._pending.append((lane, frame))
 
-    def flush(self) -> None:
-        """Write every held frame, in order."""
+    def flush(self, limit: int | None = None) -> None:
+        """Write the held frames in order: every one, or the oldest ``limit``."""
         writes = self._writes
-        for lane, frame in self._pending:
+        pending = self._pending
+        count = len(pending) if limit is None else min(limit, len(pending))
+        for _ in range(count):
+            lane, frame = pending.popleft()
             for write in writes[lane]:
                 write(frame)
-        self._pending.clear()
 
 
 class _RunLoop:
@@ -308,11 +331,11 @@ class _RunLoop:
                     self._monitor_tasks.popleft()(self.monitor)
             if self.progress is not None:
                 self.progress.update(result.state.t_s, rig)
-            if self.can_logs is not None and (
-                self.can_logs.backlog >= _LOG_BACKLOG
-                or (step % rig.ahrs_every and step % rig.fcc_every)
-            ):
-                self.can_logs.flush()
+            if self.can_logs is not None:
+                if self.can_logs.backlog >= _LOG_BACKLOG:
+                    self.can_logs.flush()
+                elif k % rig.ahrs_every:  # not in an AHRS cycle
+                    self.can_logs.flush(_LOG_FRAMES_PER_CYCLE)
             self.completed = step
             timer.finish(k)
 

@@ -86,9 +86,13 @@ def _fly(
         for frame in encoders["B"].encode_pilot_controls(controls, now):
             buses["B"].send(frame)
         seq += 1
-        while (message := buses["B"].recv(0.0)) is not None:
-            receiver.feed(message, time.monotonic())
-        time.sleep(max(0.0, start + seq * 0.005 - time.monotonic()))
+        # wait for lane B's commands until the next sample is due: arrivals are stamped as
+        # they come, not at the next send
+        next_send = start + seq * 0.005
+        while (remaining := next_send - time.monotonic()) > 0.0:
+            message = buses["B"].recv(remaining)
+            if message is not None:
+                receiver.feed(message, time.monotonic())
     return seq
 
 
