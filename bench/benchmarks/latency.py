@@ -124,7 +124,9 @@ def measure(profile: BenchProfile, realtime_summaries: list[dict[str, Any]]) -> 
             "raw ping-pong",
             f"<= 1.5 x raw + FCC = {allowed:.0f} us",
             bench_p50 <= allowed,
-            "summary latency_us of the real-time run, median over lanes",
+            "summary latency_us of the real-time run, median over lanes; lane i computes "
+            "at cycle 1+i of the 5-cycle FCC frame (the staggered schedule that keeps each "
+            "1 ms cycle short), so 1-3 ms of it is schedule, not transport or compute",
         ),
         BenchRow(
             "latency AHRS->command p99, in process (virtual)",
@@ -158,7 +160,7 @@ def _across_processes(profile: BenchProfile, fcc_us: float) -> BenchRow:
     bench_p50 = statistics.median(float(stats["p50"]) for stats in lanes.values())
     bench_p99 = max(float(stats["p99"]) for stats in lanes.values())
     allowed = LATENCY_FACTOR * raw_p50 + fcc_us
-    fcc_hz = load_scenario(PROCESS_SCENARIO).rates.fcc_hz
+    plant_hz = load_scenario(PROCESS_SCENARIO).rates.plant_hz
     per_lane = ", ".join(f"{lane} {float(stats['p50']):.0f}" for lane, stats in lanes.items())
     verdict = "" if summary["verdict"] == "pass" else f"; run verdict {summary['verdict']}"
     return BenchRow(
@@ -171,6 +173,7 @@ def _across_processes(profile: BenchProfile, fcc_us: float) -> BenchRow:
         bench_p50 <= allowed,
         f"p50 median over lanes ({per_lane}), p99 {finite(bench_p99):.0f} us (worst lane); "
         f"{profile.process_lanes_s:g} s run of {PROCESS_SCENARIO} on udp_multicast, no faults; "
-        f"lanes poll their buses on their own {fcc_hz:g} Hz clocks, so a sample waits for "
-        f"the lane's next step (period {1e3 / fcc_hz:g} ms): phase, not transport{verdict}",
+        f"lanes step on their inputs' arrival; each sample is 30 frames to three processes "
+        f"(about 20 us a frame to receive) on 2 cores shared by 4 processes, and the bench "
+        f"reads commands once per {1e3 / plant_hz:g} ms cycle{verdict}",
     )

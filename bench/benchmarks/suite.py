@@ -1,35 +1,61 @@
-"""Run every benchmark of a profile in order, with progress on stderr."""
+"""Run the benchmarks of a profile in order, with progress on stderr."""
 
 from __future__ import annotations
 
 import sys
 import time
+from collections.abc import Collection
+from typing import Any
 
 from bench.benchmarks import codecs, latency, lateness, memory, scaling, throughput
 from bench.benchmarks.profile import BenchProfile
 from bench.benchmarks.results import BenchRow
+
+SECTIONS = ("throughput", "lateness", "latency", "codecs", "memory", "scaling")
+"""The table's parts in order (issue 8, rows 1-6); ``hilbench bench --only`` picks from them."""
 
 
 def _progress(message: str) -> None:
     print(f"hilbench bench: {message}", file=sys.stderr, flush=True)
 
 
-def run_suite(profile: BenchProfile) -> list[BenchRow]:
-    """All rows of the benchmark table (issue 8, rows 1-6) for ``profile``."""
+def run_suite(profile: BenchProfile, only: Collection[str] = SECTIONS) -> list[BenchRow]:
+    """The rows of the benchmark table for ``profile``, of the ``only`` sections.
+
+    The latency section reuses the lateness section's real-time run; asked for alone, it
+    makes that run without printing its rows.
+    """
+    unknown = sorted(set(only) - set(SECTIONS))
+    if unknown:
+        raise ValueError(
+            f"unknown benchmark section(s) {', '.join(unknown)}: {', '.join(SECTIONS)}"
+        )
+    chosen = [name for name in SECTIONS if name in only]
     start = time.monotonic()
     rows: list[BenchRow] = []
-    _progress(f"{profile.name} profile: 1/6 lockstep throughput")
-    rows += throughput.measure(profile)
-    _progress(f"2/6 real-time lateness ({profile.realtime_s:g} s x {profile.realtime_repeats})")
-    late_rows, summaries = lateness.measure(profile)
-    rows += late_rows
-    _progress("3/6 end-to-end latency")
-    rows += latency.measure(profile, summaries)
-    _progress("4/6 codec rates")
-    rows += codecs.measure(profile)
-    _progress(f"5/6 memory ({profile.memory_s:g} s child + idle child)")
-    rows += memory.measure(profile)
-    _progress("6/6 scaling")
-    rows += scaling.measure(profile)
+    summaries: list[dict[str, Any]] = []
+    for index, name in enumerate(chosen, start=1):
+        step = f"{index}/{len(chosen)} {name}"
+        if name == "throughput":
+            _progress(f"{profile.name} profile: {step} (lockstep)")
+            rows += throughput.measure(profile)
+        elif name == "lateness" or (name == "latency" and not summaries):
+            what = f"{profile.realtime_s:g} s real time x {profile.realtime_repeats}"
+            _progress(f"{step} ({what})")
+            late_rows, summaries = lateness.measure(profile)
+            if name == "lateness":
+                rows += late_rows
+        if name == "latency":
+            _progress(f"{step} (ping-pongs, process lanes in a netns)")
+            rows += latency.measure(profile, summaries)
+        elif name == "codecs":
+            _progress(step)
+            rows += codecs.measure(profile)
+        elif name == "memory":
+            _progress(f"{step} ({profile.memory_s:g} s child + idle child)")
+            rows += memory.measure(profile)
+        elif name == "scaling":
+            _progress(step)
+            rows += scaling.measure(profile)
     _progress(f"done in {time.monotonic() - start:.0f} s")
     return rows

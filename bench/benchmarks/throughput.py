@@ -54,18 +54,26 @@ def raw_virtual_frame_rate(frames: int, tag: str) -> float:
 
 
 def measure(profile: BenchProfile) -> list[BenchRow]:
-    """Median sim speed and frame rate over the profile's repeats, raw loop interleaved."""
+    """Median sim speed and frame rate over the profile's repeats, raw loop interleaved.
+
+    A third row divides the raw loop's rate by the frames the scenario moves per simulated
+    second: the speed the ``virtual`` bus alone would allow if the bench did nothing else,
+    which bounds the first row whatever the bench's own code costs.
+    """
     speeds: list[float] = []
     ratios: list[tuple[float, float]] = []
+    frames_per_sim_s: list[float] = []
     for repeat in range(profile.repeats):
         summary = run_rig(DEFAULT_SCENARIO, RunMode.LOCKSTEP, profile.lockstep_s)
         wall = float(summary["wall_time_s"])
         speeds.append(finite(float(summary["sim_time_s"]) / wall))
         frames = int(summary["can"]["frames_sent"]) + int(summary["can"]["frames_received"])
+        frames_per_sim_s.append(frames / float(summary["sim_time_s"]))
         ratios.append((frames / wall, raw_virtual_frame_rate(frames, str(repeat))))
     speed = statistics.median(speeds)
     bench_rate = statistics.median(r[0] for r in ratios)
     raw_rate = statistics.median(r[1] for r in ratios)
+    bound = raw_rate / statistics.median(frames_per_sim_s)
     return [
         BenchRow(
             "lockstep sim speed (triplex, 1 kHz)",
@@ -75,6 +83,7 @@ def measure(profile: BenchProfile) -> list[BenchRow]:
             "real time",
             f">= {SPEED_TARGET:g}",
             speed >= SPEED_TARGET,
+            f"{speed / bound:.0%} of the transport bound below",
         ),
         BenchRow(
             "lockstep CAN frames moved",
@@ -85,5 +94,17 @@ def measure(profile: BenchProfile) -> list[BenchRow]:
             f">= {FRAME_RATE_TARGET:.0%} of raw",
             bench_rate >= FRAME_RATE_TARGET * raw_rate,
             "bench counts frames_sent + frames_received; raw: same count, fan-out 3",
+        ),
+        BenchRow(
+            "lockstep speed the raw virtual bus allows",
+            "sim s / wall s",
+            finite(bound),
+            1.0,
+            "real time",
+            note=(
+                f"raw frames/s / {statistics.median(frames_per_sim_s):.0f} frames per sim s "
+                f"(3 lanes x 200 Hz x 10 AHRS frames, commands): the {SPEED_TARGET:g}x target "
+                f"needs {SPEED_TARGET / bound:.1f}x the bus python-can's virtual interface is"
+            ),
         ),
     ]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 HELP = "benchmark throughput, lateness, latency, codecs, memory and scaling against baselines"
@@ -15,14 +16,30 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--quick", action="store_true", help="short runs (well under a minute), for smoke tests"
     )
     parser.add_argument("--json", type=Path, metavar="FILE", help="also write every row as JSON")
+    parser.add_argument(
+        "--only",
+        metavar="SECTIONS",
+        help="comma-separated sections to run, from: "
+        "throughput, lateness, latency, codecs, memory, scaling (default: all)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
-    """Measure every row, print the table (and machine), optionally write JSON; exit 0."""
+    """Measure the rows, print the table (and machine), optionally write JSON; exit 0 (2 on a
+    bad ``--only``)."""
     from bench.benchmarks import FULL, QUICK, machine_info, render_table, run_suite
+    from bench.benchmarks.suite import SECTIONS
 
     profile = QUICK if args.quick else FULL
-    rows = run_suite(profile)
+    only = SECTIONS if args.only is None else [p.strip() for p in args.only.split(",") if p.strip()]
+    unknown = sorted(set(only) - set(SECTIONS))
+    if unknown or not only:
+        print(
+            f"hilbench bench: --only {args.only!r}: choose from {', '.join(SECTIONS)}",
+            file=sys.stderr,
+        )
+        return 2
+    rows = run_suite(profile, only)
     machine = machine_info()
     print(render_table(rows, machine))
     if args.json is not None:

@@ -6,11 +6,14 @@ import json
 import math
 from pathlib import Path
 
+import pytest
+
 from bench.cli import main
 
 EXPECTED_PREFIXES = (
     "lockstep sim speed",
     "lockstep CAN frames moved",
+    "lockstep speed the raw virtual bus allows",
     "real-time lateness p50",
     "real-time lateness p99",
     "real-time lateness max",
@@ -49,3 +52,15 @@ def test_bench_quick_produces_every_row(tmp_path: Path, capsys: object) -> None:
         assert numbers, row
         assert all(math.isfinite(value) for value in numbers), row
     assert set(document["machine"]) >= {"cores", "python", "date"}
+
+
+def test_bench_only_runs_the_sections_asked_for(tmp_path: Path) -> None:
+    out = tmp_path / "codecs.json"
+    assert main(["bench", "--quick", "--only", "codecs", "--json", str(out)]) == 0
+    names = [row["name"] for row in json.loads(out.read_text(encoding="utf-8"))["rows"]]
+    assert names and all(name.startswith(("CANaerospace", "MAVLink")) for name in names)
+
+
+def test_bench_only_names_the_sections_on_a_typo(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["bench", "--quick", "--only", "codecs,latncy"]) == 2
+    assert "throughput, lateness, latency, codecs, memory, scaling" in capsys.readouterr().err
