@@ -2,6 +2,11 @@
 
 In process the rig's figure is ``summary["latency_us"]`` of the real-time run (bench clock
 at send and at receive); the baseline is a ping-pong between two ``virtual`` bus objects.
+A second in-process pair runs the default scenario with its plant at the FCC rate, so that
+AHRS out, the three lanes and the commands back all happen in one cycle, against the same
+traffic on raw ``virtual`` buses with no bench code: 3 x 10 AHRS frames, each lane reading
+all 30 and answering 3 frames, the bench reading the 9 (the transport's own cost for one
+FCC frame of this topology).
 Across processes the figure is the same summary of a run with each FCC lane in its own process
 over ``udp_multicast`` inside a network namespace (``process_latency.py``); the baseline is a
 raw two-process ``udp_multicast`` ping-pong in another namespace.
@@ -10,11 +15,14 @@ raw two-process ``udp_multicast`` ping-pong in another namespace.
 from __future__ import annotations
 
 import json
+import math
 import os
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
+from pathlib import Path
 from typing import Any
 
 import can
@@ -23,12 +31,15 @@ import numpy as np
 from bench.benchmarks.process_latency import PROCESS_SCENARIO, multicast_lane_run
 from bench.benchmarks.profile import BenchProfile
 from bench.benchmarks.results import BenchRow, finite, skipped
+from bench.benchmarks.rig_runs import DEFAULT_SCENARIO, run_rig, variant_scenario
 from bench.benchmarks.synthetic import synthetic_sample
 from bench.errors import BenchError
 from bench.fcc.config import load_fcc_config
 from bench.fcc.lane import FccLane
 from bench.netns import NetnsUnavailableError, multicast_namespace
 from bench.scenario.loader import load_scenario
+from bench.scenario.model import RunMode
+from links.can.canaerospace import CanFrame
 from plant.state import Surfaces
 
 LATENCY_FACTOR = 1.5
@@ -58,6 +69,51 @@ def virtual_round_trips(count: int) -> list[float]:
         ping.shutdown()
         pong.shutdown()
     return rtts
+
+
+LANES = ("A", "B", "C")
+AHRS_FRAMES = 10
+COMMAND_FRAMES = 3
+
+
+def virtual_frame_exchanges(count: int) -> list[float]:
+    """Wall time (us) of one FCC frame's traffic on raw ``virtual`` buses, no bench code.
+
+    Per lane one channel with the bench's bus and one bus per FCC lane, as in the rig. The
+    bench sends ten frames on each channel; each lane in turn reads everything on its three
+    buses and sends three frames on its own channel; the bench then reads its three buses.
+    The frames are the bench's ``CanFrame`` (cheap deep copy), so this is the bus at its best.
+    """
+    tag = f"hilbench-bench-exchange-{os.getpid()}"
+    bench = {ch: can.Bus(interface="virtual", channel=f"{tag}-{ch}") for ch in LANES}
+    lanes = {
+        lane: {ch: can.Bus(interface="virtual", channel=f"{tag}-{ch}") for ch in LANES}
+        for lane in LANES
+    }
+    frame = CanFrame(arbitration_id=300, is_extended_id=False, data=bytes(8))
+    command = CanFrame(arbitration_id=200, is_extended_id=False, data=bytes(8))
+    times: list[float] = []
+    try:
+        for index in range(count + WARMUP):
+            start = time.perf_counter()
+            for bus in bench.values():
+                for _ in range(AHRS_FRAMES):
+                    bus.send(frame)
+            for lane, buses in lanes.items():
+                for bus in buses.values():
+                    while bus.recv(0.0) is not None:
+                        pass
+                for _ in range(COMMAND_FRAMES):
+                    buses[lane].send(command)
+            for bus in bench.values():
+                while bus.recv(0.0) is not None:
+                    pass
+            if index >= WARMUP:
+                times.append((time.perf_counter() - start) * 1e6)
+    finally:
+        for bus in [*bench.values(), *(b for buses in lanes.values() for b in buses.values())]:
+            bus.shutdown()
+    return times
 
 
 def fcc_step_times(count: int) -> list[float]:
@@ -136,9 +192,31 @@ def measure(profile: BenchProfile, realtime_summaries: list[dict[str, Any]]) -> 
             "raw ping-pong p99",
         ),
         BenchRow("FCC lane compute (FccLane.step)", "us", finite(fcc_us)),
+        _same_cycle(profile),
     ]
     rows.append(_across_processes(profile, fcc_us))
     return rows
+
+
+def _same_cycle(profile: BenchProfile) -> BenchRow:
+    """The default scenario with the plant at the FCC rate (everything in one cycle)."""
+    with tempfile.TemporaryDirectory(prefix="hilbench-bench-latency-") as tmp:
+        path = variant_scenario(Path(tmp), "bench_same_cycle", rates={"plant_hz": 200})
+        summary = run_rig(path, RunMode.REALTIME, profile.process_lanes_s)
+    lanes = [float(lane["p50"]) for lane in summary["latency_us"].values() if lane["n"]]
+    raw = statistics.median(virtual_frame_exchanges(profile.pingpong_count))
+    bench_p50 = statistics.median(lanes) if lanes else math.nan
+    return BenchRow(
+        "latency AHRS->command p50, FCC in the AHRS cycle (plant 200 Hz)",
+        "us",
+        finite(bench_p50),
+        finite(raw),
+        "same traffic, raw virtual",
+        note=(
+            f"{DEFAULT_SCENARIO} with plant_hz = 200, {profile.process_lanes_s:g} s real time; "
+            "baseline: 30 AHRS frames out, each lane reads 30 and sends 3, bench reads 9"
+        ),
+    )
 
 
 def _across_processes(profile: BenchProfile, fcc_us: float) -> BenchRow:

@@ -36,12 +36,17 @@ def measure(profile: BenchProfile) -> tuple[list[BenchRow], list[dict[str, Any]]
     rig: dict[str, list[float]] = {"p50": [], "p99": [], "max": []}
     bare: dict[str, list[float]] = {"p50": [], "p99": [], "max": []}
     overruns: list[int] = []
-    for _ in range(profile.realtime_repeats):
-        summary = run_rig(DEFAULT_SCENARIO, RunMode.REALTIME, profile.realtime_s)
+    for repeat in range(profile.realtime_repeats):
+        # alternate which goes first, so a noisy stretch of the machine hits both alike
+        if repeat % 2:
+            stats = bare_loop(profile.realtime_s)
+            summary = run_rig(DEFAULT_SCENARIO, RunMode.REALTIME, profile.realtime_s)
+        else:
+            summary = run_rig(DEFAULT_SCENARIO, RunMode.REALTIME, profile.realtime_s)
+            stats = bare_loop(profile.realtime_s)
         summaries.append(summary)
         lateness = summary["timing"]["lateness_us"]
         overruns.append(int(summary["timing"]["overruns"]))
-        stats = bare_loop(profile.realtime_s)
         for key, value in (("p50", stats.p50_us), ("p99", stats.p99_us), ("max", stats.max_us)):
             rig[key].append(finite(float(lateness[key])))
             bare[key].append(finite(value))

@@ -3,6 +3,9 @@
 The baseline is a raw python-can ``virtual`` loop with the rig's topology: per lane one
 channel with four bus objects (the bench's and the three FCC lanes'), so each frame sent is
 delivered to three receivers; the same number of frames is sent in bursts of ten and drained.
+It runs twice: with plain ``can.Message`` frames (the issue's baseline) and with the bench's
+``CanFrame`` (same fields, cheaper deep copy, so the bus itself moves more); the faster one
+sets the speed bound.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ from bench.benchmarks.profile import BenchProfile
 from bench.benchmarks.results import BenchRow, finite
 from bench.benchmarks.rig_runs import DEFAULT_SCENARIO, run_rig
 from bench.scenario.model import RunMode
+from links.can.canaerospace import CanFrame
 
 LANES = 3
 RECEIVERS_PER_FRAME = 3
@@ -25,14 +29,20 @@ SPEED_TARGET = 20.0
 FRAME_RATE_TARGET = 0.70
 
 
-def raw_virtual_frame_rate(frames: int, tag: str) -> float:
-    """Frames/s of a bare send/recv loop moving ``frames`` frames with the rig's fan-out."""
+def raw_virtual_frame_rate(
+    frames: int, tag: str, frame_type: type[can.Message] = can.Message
+) -> float:
+    """Frames/s of a bare send/recv loop moving ``frames`` frames with the rig's fan-out.
+
+    ``frame_type`` is plain ``can.Message`` (what a python-can user sends) or the bench's
+    ``CanFrame``, whose cheaper deep copy makes the ``virtual`` bus itself faster.
+    """
     channels = [f"hilbench-bench-raw-{tag}-{lane}" for lane in range(LANES)]
     groups = [
         [can.Bus(interface="virtual", channel=ch) for _ in range(RECEIVERS_PER_FRAME + 1)]
         for ch in channels
     ]
-    message = can.Message(arbitration_id=300, is_extended_id=False, data=bytes(8))
+    message = frame_type(arbitration_id=300, is_extended_id=False, data=bytes(8))
     try:
         start = time.perf_counter()
         sent = 0
@@ -61,7 +71,7 @@ def measure(profile: BenchProfile) -> list[BenchRow]:
     which bounds the first row whatever the bench's own code costs.
     """
     speeds: list[float] = []
-    ratios: list[tuple[float, float]] = []
+    rates: list[tuple[float, float, float]] = []
     frames_per_sim_s: list[float] = []
     for repeat in range(profile.repeats):
         summary = run_rig(DEFAULT_SCENARIO, RunMode.LOCKSTEP, profile.lockstep_s)
@@ -69,11 +79,19 @@ def measure(profile: BenchProfile) -> list[BenchRow]:
         speeds.append(finite(float(summary["sim_time_s"]) / wall))
         frames = int(summary["can"]["frames_sent"]) + int(summary["can"]["frames_received"])
         frames_per_sim_s.append(frames / float(summary["sim_time_s"]))
-        ratios.append((frames / wall, raw_virtual_frame_rate(frames, str(repeat))))
+        rates.append(
+            (
+                frames / wall,
+                raw_virtual_frame_rate(frames, f"{repeat}m"),
+                raw_virtual_frame_rate(frames, f"{repeat}f", CanFrame),
+            )
+        )
     speed = statistics.median(speeds)
-    bench_rate = statistics.median(r[0] for r in ratios)
-    raw_rate = statistics.median(r[1] for r in ratios)
-    bound = raw_rate / statistics.median(frames_per_sim_s)
+    bench_rate = statistics.median(r[0] for r in rates)
+    raw_rate = statistics.median(r[1] for r in rates)
+    raw_fast_rate = statistics.median(r[2] for r in rates)
+    per_sim_s = statistics.median(frames_per_sim_s)
+    bound = max(raw_rate, raw_fast_rate) / per_sim_s
     return [
         BenchRow(
             "lockstep sim speed (triplex, 1 kHz)",
@@ -90,10 +108,12 @@ def measure(profile: BenchProfile) -> list[BenchRow]:
             "frames/s",
             finite(bench_rate),
             finite(raw_rate),
-            "raw virtual loop",
+            "raw virtual loop, can.Message",
             f">= {FRAME_RATE_TARGET:.0%} of raw",
             bench_rate >= FRAME_RATE_TARGET * raw_rate,
-            "bench counts frames_sent + frames_received; raw: same count, fan-out 3",
+            "bench counts frames_sent + frames_received; raw: same count, fan-out 3; "
+            f"the same raw loop with the bench's CanFrame moves {raw_fast_rate:,.0f} "
+            f"(bench {bench_rate / raw_fast_rate:.0%} of that)",
         ),
         BenchRow(
             "lockstep speed the raw virtual bus allows",
@@ -102,9 +122,9 @@ def measure(profile: BenchProfile) -> list[BenchRow]:
             1.0,
             "real time",
             note=(
-                f"raw frames/s / {statistics.median(frames_per_sim_s):.0f} frames per sim s "
-                f"(3 lanes x 200 Hz x 10 AHRS frames, commands): the {SPEED_TARGET:g}x target "
-                f"needs {SPEED_TARGET / bound:.1f}x the bus python-can's virtual interface is"
+                f"fastest raw loop / {per_sim_s:.0f} frames per sim s (3 lanes x 200 Hz x 10 "
+                f"AHRS frames, commands): the {SPEED_TARGET:g}x target needs "
+                f"{SPEED_TARGET / bound:.1f}x the bus python-can's virtual interface is"
             ),
         ),
     ]

@@ -20,6 +20,7 @@ EXPECTED_PREFIXES = (
     "latency AHRS->command p50",
     "latency AHRS->command p99",
     "FCC lane compute",
+    "latency AHRS->command p50, FCC in the AHRS cycle",
     "latency across processes",
     "CANaerospace encode",
     "CANaerospace decode",
