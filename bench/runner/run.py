@@ -225,17 +225,17 @@ def _open_can_logs(
 
 _LOG_BACKLOG = 2000
 """Frames the CAN logs may hold back before they are written whatever the cycle."""
-_LOG_FRAMES_PER_CYCLE = 12
-"""Frames written per cycle outside the AHRS cycles: the triplex sends and receives about 40
-per FCC frame of five cycles, so four cycles of twelve keep up with it."""
+_LOG_SLACK_MARGIN_S = 0.0002
+"""Log writing in a cycle stops this long before the next cycle is due."""
 
 
 class _CanLogs:
     """The lane buses' log writers, fed after the fact.
 
-    The AHRS cycle is the heavy one, so the frames sent and received are held and written a
-    few per cycle in the others (all at once when ``_LOG_BACKLOG`` are waiting, and at the
-    end): the files are the same, no cycle pays for a whole frame's worth of log lines.
+    The frames sent and received are held and written in the slack at the end of each cycle,
+    up to a margin before the next deadline (in lockstep the clock stands still, so all of
+    them), and all at once when ``_LOG_BACKLOG`` are waiting and at the end: the files are
+    the same, the cycles do not pay for them.
     """
 
     def __init__(self, writers: dict[str, list[can.Listener]]) -> None:
@@ -254,12 +254,15 @@ class _CanLogs:
         """Hold one frame sent or received on ``lane``'s bus for its logs."""
         self._pending.append((lane, frame))
 
-    def flush(self, limit: int | None = None) -> None:
-        """Write the held frames in order: every one, or the oldest ``limit``."""
+    def flush(self) -> None:
+        """Write every held frame, in order."""
+        self.flush_until(lambda: 0.0, math.inf)
+
+    def flush_until(self, now: Callable[[], float], stop_s: float) -> None:
+        """Write held frames in order until ``now()`` reaches ``stop_s`` or none are left."""
         writes = self._writes
         pending = self._pending
-        count = len(pending) if limit is None else min(limit, len(pending))
-        for _ in range(count):
+        while pending and now() < stop_s:
             lane, frame = pending.popleft()
             for write in writes[lane]:
                 write(frame)
@@ -334,8 +337,9 @@ class _RunLoop:
             if self.can_logs is not None:
                 if self.can_logs.backlog >= _LOG_BACKLOG:
                     self.can_logs.flush()
-                elif k % rig.ahrs_every:  # not in an AHRS cycle
-                    self.can_logs.flush(_LOG_FRAMES_PER_CYCLE)
+                else:
+                    stop_s = timer.deadline(step) - _LOG_SLACK_MARGIN_S
+                    self.can_logs.flush_until(self.clock.now, stop_s)
             self.completed = step
             timer.finish(k)
 
