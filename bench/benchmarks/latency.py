@@ -4,8 +4,8 @@ In process the rig's figure is ``summary["latency_us"]`` of the real-time run (b
 at send and at receive); the baseline is a ping-pong between two ``virtual`` bus objects.
 A second in-process pair runs the default scenario with its plant at the FCC rate, so that
 AHRS out, the three lanes and the commands back all happen in one cycle, against the same
-traffic on raw ``virtual`` buses with no bench code: 3 x 10 AHRS frames, each lane reading
-all 30 and answering 3 frames, the bench reading the 9 (the transport's own cost for one
+traffic on raw ``virtual`` buses with no bench code: 3 x 10 AHRS frames to the FCC side,
+each lane answering 3 frames, the bench reading the 9 (the transport's own cost for one
 FCC frame of this topology).
 Across processes the figure is the same summary of a run with each FCC lane in its own process
 over ``udp_multicast`` inside a network namespace (``process_latency.py``); the baseline is a
@@ -79,17 +79,15 @@ COMMAND_FRAMES = 3
 def virtual_frame_exchanges(count: int) -> list[float]:
     """Wall time (us) of one FCC frame's traffic on raw ``virtual`` buses, no bench code.
 
-    Per lane one channel with the bench's bus and one bus per FCC lane, as in the rig. The
-    bench sends ten frames on each channel; each lane in turn reads everything on its three
-    buses and sends three frames on its own channel; the bench then reads its three buses.
-    The frames are the bench's ``CanFrame`` (cheap deep copy), so this is the bus at its best.
+    As in the rig, per lane one channel with the bench's bus and the FCC side's (shared by
+    the inline lanes). The bench sends ten frames on each channel; each lane in turn drains
+    the FCC-side buses and sends three frames on its own channel; the bench then reads its
+    three buses. The frames are the bench's ``CanFrame`` (cheap deep copy): the bus at its
+    best.
     """
     tag = f"hilbench-bench-exchange-{os.getpid()}"
     bench = {ch: can.Bus(interface="virtual", channel=f"{tag}-{ch}") for ch in LANES}
-    lanes = {
-        lane: {ch: can.Bus(interface="virtual", channel=f"{tag}-{ch}") for ch in LANES}
-        for lane in LANES
-    }
+    fcc_side = {ch: can.Bus(interface="virtual", channel=f"{tag}-{ch}") for ch in LANES}
     frame = CanFrame(arbitration_id=300, is_extended_id=False, data=bytes(8))
     command = CanFrame(arbitration_id=200, is_extended_id=False, data=bytes(8))
     times: list[float] = []
@@ -99,19 +97,19 @@ def virtual_frame_exchanges(count: int) -> list[float]:
             for bus in bench.values():
                 for _ in range(AHRS_FRAMES):
                     bus.send(frame)
-            for lane, buses in lanes.items():
-                for bus in buses.values():
+            for lane in LANES:
+                for bus in fcc_side.values():
                     while bus.recv(0.0) is not None:
                         pass
                 for _ in range(COMMAND_FRAMES):
-                    buses[lane].send(command)
+                    fcc_side[lane].send(command)
             for bus in bench.values():
                 while bus.recv(0.0) is not None:
                     pass
             if index >= WARMUP:
                 times.append((time.perf_counter() - start) * 1e6)
     finally:
-        for bus in [*bench.values(), *(b for buses in lanes.values() for b in buses.values())]:
+        for bus in [*bench.values(), *fcc_side.values()]:
             bus.shutdown()
     return times
 
@@ -214,7 +212,7 @@ def _same_cycle(profile: BenchProfile) -> BenchRow:
         "same traffic, raw virtual",
         note=(
             f"{DEFAULT_SCENARIO} with plant_hz = 200, {profile.process_lanes_s:g} s real time; "
-            "baseline: 30 AHRS frames out, each lane reads 30 and sends 3, bench reads 9"
+            "baseline: 30 AHRS frames out, each lane sends 3, bench reads 9"
         ),
     )
 

@@ -1,11 +1,12 @@
 """Row 1: lockstep speed of the default triplex scenario and the CAN frames it moves.
 
 The baseline is a raw python-can ``virtual`` loop with the rig's topology: per lane one
-channel with four bus objects (the bench's and the three FCC lanes'), so each frame sent is
-delivered to three receivers; the same number of frames is sent in bursts of ten and drained.
-It runs twice: with plain ``can.Message`` frames (the issue's baseline) and with the bench's
-``CanFrame`` (same fields, cheaper deep copy, so the bus itself moves more); the faster one
-sets the speed bound.
+channel with two bus objects, the bench's and the FCC side's (the inline lanes share one
+receiving bus per channel, ``bench.runner.inline_lane``), so each frame sent is delivered
+once; the same number of frames is sent in bursts of ten and drained. A test checks the
+rig's channels against ``RECEIVERS_PER_FRAME``. The loop runs twice: with plain
+``can.Message`` frames (the issue's baseline) and with the bench's ``CanFrame`` (same
+fields, cheaper deep copy, so the bus itself moves more); the faster one sets the bound.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from bench.scenario.model import RunMode
 from links.can.canaerospace import CanFrame
 
 LANES = 3
-RECEIVERS_PER_FRAME = 3
+RECEIVERS_PER_FRAME = 1
 BURST = 10
 SPEED_TARGET = 20.0
 FRAME_RATE_TARGET = 0.70
@@ -111,7 +112,8 @@ def measure(profile: BenchProfile) -> list[BenchRow]:
             "raw virtual loop, can.Message",
             f">= {FRAME_RATE_TARGET:.0%} of raw",
             bench_rate >= FRAME_RATE_TARGET * raw_rate,
-            "bench counts frames_sent + frames_received; raw: same count, fan-out 3; "
+            "bench counts frames_sent + frames_received; raw: same count, "
+            f"fan-out {RECEIVERS_PER_FRAME} as in the rig; "
             f"the same raw loop with the bench's CanFrame moves {raw_fast_rate:,.0f} "
             f"(bench {bench_rate / raw_fast_rate:.0%} of that)",
         ),
