@@ -82,7 +82,8 @@ class AircraftPlant:
         self._system = system
         self._a: FloatArray = np.asarray(system.A, dtype=np.float64)
         self._b: FloatArray = np.asarray(system.B, dtype=np.float64)
-        self._steppers: dict[float, ZohStepper] = {dt_s: ZohStepper(system, dt_s)}
+        self._steppers: dict[float, FloatArray] = {}
+        self._stepper(dt_s)
         self._book = aircraft.longitudinal is None
         self._nl = 3 if self._book else 4
         trim = aircraft.trim
@@ -92,14 +93,18 @@ class AircraftPlant:
         self._t0_s = 0.0
         self._ticks: dict[float, int] = {}
         self._t_s = 0.0
-        self.state = self._derive(Surfaces(), np.zeros(3))
+        self.state = self._derive_at_rest(Surfaces())
 
-    def _stepper(self, dt_s: float) -> ZohStepper:
-        stepper = self._steppers.get(dt_s)
-        if stepper is None:
-            stepper = ZohStepper(self._system, dt_s)
-            self._steppers[dt_s] = stepper
-        return stepper
+    def _stepper(self, dt_s: float) -> FloatArray:
+        """``[[Ad, Bd], [A Ad, A Bd + B]]`` for ``dt_s``: one product of it with ``[x; u]``
+        gives the next state and its derivative (for the accelerations) at once."""
+        step = self._steppers.get(dt_s)
+        if step is None:
+            zoh = ZohStepper(self._system, dt_s)
+            a, b = self._a, self._b
+            step = np.block([[zoh.ad, zoh.bd], [a @ zoh.ad, a @ zoh.bd + b]])
+            self._steppers[dt_s] = step
+        return step
 
     def reset(self, x0: Mapping[str, float] | None = None, t_s: float = 0.0) -> AircraftState:
         """Back to trim (plus the given perturbations) at time ``t_s``, surfaces at zero."""
@@ -112,19 +117,24 @@ class AircraftPlant:
         self._t0_s = t_s
         self._ticks = {}
         self._t_s = t_s
-        self.state = self._derive(Surfaces(), np.zeros(3))
+        self.state = self._derive_at_rest(Surfaces())
         return self.state
 
     def step(self, dt_s: float, surfaces: Surfaces) -> AircraftState:
         """Advance ``dt_s`` with ``surfaces`` held; return the state at the end of the step."""
-        stepper = self._stepper(dt_s)
-        u = np.array([surfaces.eta_rad, surfaces.xi_rad, surfaces.zeta_rad])
-        self._x = stepper.ad @ self._x + stepper.bd @ u
+        n = self._x.shape[0]
+        xu = np.concatenate((self._x, (surfaces.eta_rad, surfaces.xi_rad, surfaces.zeta_rad)))
+        out = self._stepper(dt_s) @ xu
+        self._x = out[:n]
         ticks = self._ticks.get(dt_s, 0) + 1
         self._ticks[dt_s] = ticks
         # time from step counts, not a running sum: step k of dt is exactly t0 + k dt
-        self._t_s = self._t0_s + sum(n * dt for dt, n in self._ticks.items())
-        self.state = self._derive(surfaces, u)
+        if len(self._ticks) == 1:
+            self._t_s = self._t0_s + ticks * dt_s
+        else:
+            self._t_s = self._t0_s + sum(count * dt for dt, count in self._ticks.items())
+        values: list[float] = out.tolist()
+        self.state = self._derive(surfaces, values[:n], values[n:])
         return self.state
 
     @property
@@ -132,13 +142,15 @@ class AircraftPlant:
         """The perturbation state vector (a copy), ordered as ``state_names``."""
         return self._x.copy()
 
-    def _derive(self, surfaces: Surfaces, u: FloatArray) -> AircraftState:
-        x = self._x
-        xd = self._a @ x + self._b @ u
+    def _derive_at_rest(self, surfaces: Surfaces) -> AircraftState:
+        """The state for the current ``x`` and ``surfaces`` (after a reset)."""
+        u = np.array([surfaces.eta_rad, surfaces.xi_rad, surfaces.zeta_rad])
+        xd = self._a @ self._x + self._b @ u
+        return self._derive(surfaces, self._x.tolist(), xd.tolist())
+
+    def _derive(self, surfaces: Surfaces, xs: list[float], xds: list[float]) -> AircraftState:
         nl = self._nl
         u0, w0, g = self._u0, self._w0, GRAVITY_M_S2
-        xs: list[float] = x.tolist()
-        xds: list[float] = xd.tolist()
         if self._book:
             alpha_p, q, theta_p = xs[0], xs[1], xs[2]
             du, dw = 0.0, u0 * xds[0]
