@@ -88,7 +88,10 @@ def _print_summary(summary: dict[str, object], folder: Path) -> None:
     assert isinstance(criteria, list)
     for criterion in criteria:
         mark = "ok  " if criterion["passed"] else "FAIL"
-        print(f"  [{mark}] {criterion['name']}: {criterion['value']} (limit {criterion['limit']})")
+        line = f"  [{mark}] {criterion['name']}: {criterion['value']} (limit {criterion['limit']})"
+        if "note" in criterion:
+            line += f": {criterion['note']}"
+        print(line)
     events = summary["events"]
     assert isinstance(events, list)
     for event in events:

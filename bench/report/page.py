@@ -91,12 +91,13 @@ def _criteria(data: RunData) -> str:
             _cell(item.get("value")),
             _cell(item.get("limit")),
             _passed(item.get("passed")),
+            f"<td>{escape(str(item.get('note', '')))}</td>",
         ]
         for item in _dicts(data.section("criteria"))
     ]
     if not rows:
         return "<h2>Criteria</h2><p>No criteria recorded.</p>"
-    return "<h2>Criteria</h2>" + _table(["criterion", "value", "limit", "result"], rows)
+    return "<h2>Criteria</h2>" + _table(["criterion", "value", "limit", "result", "note"], rows)
 
 
 def _timing(data: RunData) -> str:

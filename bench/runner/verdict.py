@@ -39,11 +39,33 @@ class Judgement:
     comparison: dict[str, Any] | None
 
 
-def _criterion(name: str, value: float | None, limit: float, upper: bool) -> dict[str, Any]:
+def _criterion(
+    name: str, value: float | None, limit: float, upper: bool, why_none: str = ""
+) -> dict[str, Any]:
     passed = (
         value is not None and math.isfinite(value) and (value <= limit if upper else value >= limit)
     )
-    return {"name": name, "value": value, "limit": limit, "passed": passed}
+    result: dict[str, Any] = {"name": name, "value": value, "limit": limit, "passed": passed}
+    if value is None and why_none:
+        result["note"] = why_none
+    return result
+
+
+def damping_window(scenario: Scenario) -> tuple[float, float]:
+    """Start and end (s) of the free response the damping criteria are measured over."""
+    start = free_response_start(scenario, scenario.criteria.damping_signal) + DAMPING_SETTLE_S
+    return start, start + DAMPING_WINDOW_S
+
+
+def _why_no_damping(scenario: Scenario, t_end_s: float) -> str:
+    start, end = damping_window(scenario)
+    if t_end_s < end:
+        return (
+            f"not measurable: the free response is fitted over {start:g}-{end:g} s and the run "
+            f"ended at {t_end_s:g} s (run at least {end:g} s)"
+        )
+    signal = scenario.criteria.damping_signal
+    return f"not measurable: no oscillation in {signal} over {start:g}-{end:g} s"
 
 
 def free_response_start(scenario: Scenario, signal: str) -> float:
@@ -59,8 +81,8 @@ def measured_damping(
     scenario: Scenario, t_s: np.ndarray[Any, Any], response: np.ndarray[Any, Any]
 ) -> ModeEstimate | None:
     """The damping of ``response`` over the free-response window of the scenario."""
-    start = free_response_start(scenario, scenario.criteria.damping_signal)
-    return measure_mode(t_s, response, start + DAMPING_SETTLE_S, DAMPING_WINDOW_S)
+    start, _end = damping_window(scenario)
+    return measure_mode(t_s, response, start, DAMPING_WINDOW_S)
 
 
 def detection_times(scenario: Scenario, events: list[dict[str, Any]]) -> list[float]:
@@ -93,10 +115,11 @@ def judge(
         column = {"q": "q_dps", "p": "p_dps", "r": "r_dps"}[criteria.damping_signal]
         with_sas = measured_damping(scenario, t, np.asarray(table.column(column)))
         zeta = with_sas.zeta if with_sas is not None else None
+        why = _why_no_damping(scenario, float(t[-1]) if t.size else 0.0)
         if criteria.min_damping is not None:
-            results.append(_criterion("min_damping", zeta, criteria.min_damping, upper=False))
+            results.append(_criterion("min_damping", zeta, criteria.min_damping, False, why))
         if criteria.max_damping is not None:
-            results.append(_criterion("max_damping", zeta, criteria.max_damping, upper=True))
+            results.append(_criterion("max_damping", zeta, criteria.max_damping, True, why))
         if shadow is not None:
             without = measured_damping(scenario, t, np.asarray(table.column(f"{column}_nosas")))
             comparison = {

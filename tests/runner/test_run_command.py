@@ -39,6 +39,21 @@ def test_json_summary_with_an_undetected_fault(
     assert json.loads((tmp_path / "run" / "summary.json").read_text())["verdict"] == "fail"
 
 
+def test_a_run_too_short_for_its_damping_window_says_how_long_to_run(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The default doublet ends at 3 s; the damping fit needs 3.5-6.5 s of free response."""
+    argv = ["run", "--lockstep", "--out", str(tmp_path / "run"), "--no-zenoh", "--no-mavlink"]
+    code = main([*argv, "--no-report", "--duration", "3"])
+    out = capsys.readouterr().out
+    assert code == 1
+    line = next(line for line in out.splitlines() if "min_damping" in line)
+    assert "[FAIL]" in line and "3.5-6.5 s" in line and "run at least 6.5 s" in line
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    damping = next(c for c in summary["criteria"] if c["name"] == "min_damping")
+    assert damping["value"] is None and "run at least 6.5 s" in damping["note"]
+
+
 def test_bad_scenario_exits_2_naming_file_and_key(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
