@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from bench.scenario.model import Scenario
 from bench.scenario.pilot_inputs import pilot_surfaces
 from plant.actuator import Actuator
@@ -13,7 +15,11 @@ _AXES = ("eta", "xi", "zeta")
 
 
 class NoSasShadow:
-    """A second plant and PCU set driven by the pilot input only, stepped with the run."""
+    """A second plant and PCU set driven by the pilot input only, stepped beside the run.
+
+    It depends on nothing the run does, so the run steps it whenever it has time to spare
+    (:meth:`catch_up`), as long as it is caught up whenever its state is read.
+    """
 
     def __init__(self, aircraft: Aircraft, scenario: Scenario, dt_s: float) -> None:
         self._inputs = scenario.inputs
@@ -23,10 +29,21 @@ class NoSasShadow:
             Actuator(aircraft.actuators[axis]) for axis in ("eta", "xi", "zeta")
         )
         self._demand = Surfaces()
+        self.steps = 0
         self.state: AircraftState = self._plant.state
+
+    def catch_up(self, steps: int, keep_going: Callable[[], bool] = lambda: True) -> bool:
+        """Step until ``steps`` steps are done, or until ``keep_going()`` says stop (checked
+        before each step); True when caught up."""
+        while self.steps < steps:
+            if not keep_going():
+                return False
+            self.step((self.steps + 1) * self._dt_s)
+        return True
 
     def step(self, t_s: float) -> AircraftState:
         """Advance one plant step ending at ``t_s``."""
+        self.steps += 1
         demand = self._demand
         eta, xi, zeta = self._actuators
         positions = Surfaces(

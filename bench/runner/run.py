@@ -225,8 +225,8 @@ def _open_can_logs(
 
 _LOG_BACKLOG = 2000
 """Frames the CAN logs may hold back before they are written whatever the cycle."""
-_LOG_SLACK_MARGIN_S = 0.0002
-"""Log writing in a cycle stops this long before the next cycle is due."""
+_SLACK_MARGIN_S = 0.0002
+"""Work done in a cycle's slack (shadow, logs) stops this long before the next deadline."""
 
 
 class _CanLogs:
@@ -313,14 +313,14 @@ class _RunLoop:
         for k in range(self.cycles):
             timer.wait(k)
             result = rig.cycle(k)
-            if self.shadow is not None:
-                self.shadow.step(result.state.t_s)
             if result.events:
                 self._on_events(result.events)
             for record in result.transients:
                 self._on_transient(record.to_dict())
             step = k + 1
             if step % self.record_every == 0:
+                if self.shadow is not None:
+                    self.shadow.catch_up(step)
                 self.recorder.append_row(self.row.values(rig, self.shadow))
             if self.vehicle is not None:
                 now = self.clock.now()
@@ -334,17 +334,27 @@ class _RunLoop:
                     self._monitor_tasks.popleft()(self.monitor)
             if self.progress is not None:
                 self.progress.update(result.state.t_s, rig)
-            if self.can_logs is not None:
-                if self.can_logs.backlog >= _LOG_BACKLOG:
-                    self.can_logs.flush()
-                else:
-                    stop_s = timer.deadline(step) - _LOG_SLACK_MARGIN_S
-                    self.can_logs.flush_until(self.clock.now, stop_s)
+            self._use_slack(step)
             self.completed = step
             timer.finish(k)
 
+    def _use_slack(self, step: int) -> None:
+        """Work that may wait, done until shortly before the next deadline (in lockstep the
+        clock stands still, so all of it): the no-SAS shadow catches up, then the CAN logs."""
+        now = self.clock.now
+        stop_s = self.timer.deadline(step) - _SLACK_MARGIN_S
+        if self.can_logs is not None and self.can_logs.backlog >= _LOG_BACKLOG:
+            self.can_logs.flush()
+        if self.shadow is not None and not self.shadow.catch_up(step, lambda: now() < stop_s):
+            return
+        if self.can_logs is not None:
+            self.can_logs.flush_until(now, stop_s)
+
     def finish(self) -> None:
-        """Close the transient windows still open and the progress line."""
+        """Close the transient windows still open and the progress line; bring the no-SAS
+        shadow up to the last completed step."""
+        if self.shadow is not None:
+            self.shadow.catch_up(self.completed)
         for record in self.rig.transient_meter.finish():
             self._on_transient(record.to_dict())
         if self.progress is not None:
