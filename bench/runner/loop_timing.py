@@ -8,11 +8,15 @@ catches up, which keeps simulated time locked to wall time.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from bench.clock import Clock
+
+IDLE_MARGIN_S = 0.0005
+"""An idle task hands the wait back this long before the deadline (the clock's spin)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -51,9 +55,16 @@ class LoopTimer:
         """Absolute clock time at which ``cycle`` is due."""
         return self._start_s + cycle * self._period_s
 
-    def wait(self, cycle: int) -> float:
-        """Sleep until ``cycle`` is due; record and return its lateness in seconds."""
+    def wait(self, cycle: int, idle: Callable[[float], None] | None = None) -> float:
+        """Sleep until ``cycle`` is due; record and return its lateness in seconds.
+
+        ``idle(until_s)``, when given, has the wait first, up to ``IDLE_MARGIN_S`` before the
+        deadline (it must return by then): a loop can block on its inputs there instead of
+        sleeping.
+        """
         deadline = self.deadline(cycle)
+        if idle is not None:
+            idle(deadline - IDLE_MARGIN_S)
         self._clock.sleep_until(deadline)
         lateness = self._clock.now() - deadline
         if self._cycles < self._lateness_s.size:

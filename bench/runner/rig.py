@@ -20,6 +20,7 @@ from __future__ import annotations
 import itertools
 import math
 import random
+import select
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -54,6 +55,8 @@ from plant.aircraft_plant import AircraftPlant
 from plant.state import AhrsSample, AircraftState, Surfaces
 
 SEA_LEVEL_DENSITY_KG_M3 = 1.225
+COMMAND_POLL_S = 0.0002
+"""Longest wait on one lane bus in turn, for buses without a file descriptor (zenoh)."""
 _AXES = ("eta", "xi", "zeta")
 _run_ids = itertools.count()
 """Per-process counter that keeps the virtual CAN channels of concurrent rigs apart."""
@@ -214,6 +217,7 @@ class BenchRig:
         # lanes elsewhere (processes, an external FCC) answer whenever they are done: read
         # their buses every cycle, so a command is stamped within a cycle of its arrival
         self._commands_any_time = hosting is not LaneHosting.INLINE
+        self._bus_fds: dict[int, str] | None = None
         self._garbage_sent = 0
 
     @property
@@ -297,15 +301,53 @@ class BenchRig:
 
     def _receive_commands(self) -> None:
         """Read the command frames that arrived, stamped on arrival (latency is measured here)."""
-        sink = self._frame_sink
-        clock = self.clock
         for lane, bus in self.bench_buses.items():
-            receiver = self.receivers[lane]
-            while (message := bus.recv(0.0)) is not None:
-                receiver.feed(message, clock.now())
-                self.frames_received += 1
-                if sink is not None:
-                    sink(lane, message)
+            self._drain_commands(lane, bus)
+
+    def _drain_commands(self, lane: str, bus: can.BusABC) -> None:
+        while (message := bus.recv(0.0)) is not None:
+            self._take_command(lane, message)
+
+    def _take_command(self, lane: str, message: can.Message) -> None:
+        self.receivers[lane].feed(message, self.clock.now())
+        self.frames_received += 1
+        if self._frame_sink is not None:
+            self._frame_sink(lane, message)
+
+    @property
+    def waits_on_commands(self) -> bool:
+        """Whether :meth:`receive_commands_until` is worth calling between cycles: the lanes
+        answer from elsewhere (processes, an external FCC), whenever they are done."""
+        return self._commands_any_time
+
+    def receive_commands_until(self, until_s: float) -> None:
+        """Block on the lane buses until ``until_s`` (bench clock), feeding command frames as
+        they arrive, so their latency is stamped on arrival rather than at the next cycle.
+
+        Buses that have a file descriptor (``udp_multicast``, SocketCAN) are waited on
+        together with ``select``; otherwise each is waited on in turn for at most
+        ``COMMAND_POLL_S``.
+        """
+        clock = self.clock
+        buses = self.bench_buses
+        if self._bus_fds is None:
+            self._bus_fds = _file_descriptors(buses)
+        fds = self._bus_fds
+        while (remaining := until_s - clock.now()) > 0.0:
+            if fds:
+                readable, _, _ = select.select(list(fds), [], [], remaining)
+                for fd in readable:
+                    lane = fds[fd]
+                    self._drain_commands(lane, buses[lane])
+                continue
+            for lane, bus in buses.items():
+                wait = min(until_s - clock.now(), COMMAND_POLL_S)
+                if wait <= 0.0:
+                    return
+                message = bus.recv(wait)
+                if message is not None:
+                    self._take_command(lane, message)
+                    self._drain_commands(lane, bus)
 
     def _run_manager(self, t_s: float, now: float, result: CycleResult) -> None:
         result.fcc_ran = True
@@ -380,6 +422,20 @@ class BenchRig:
         for bus in self.bench_buses.values():
             bus.shutdown()
         self.bench_buses.clear()
+
+
+def _file_descriptors(buses: dict[str, can.BusABC]) -> dict[int, str]:
+    """``fd -> lane`` when every bus has a file descriptor to select on, else empty."""
+    fds: dict[int, str] = {}
+    for lane, bus in buses.items():
+        try:
+            fd = bus.fileno()
+        except NotImplementedError:
+            return {}
+        if not isinstance(fd, int) or fd < 0:
+            return {}
+        fds[fd] = lane
+    return fds
 
 
 def _channel(scenario: Scenario, id_map: IdMap, lane: str, run_id: int, interface: str) -> str:

@@ -310,8 +310,13 @@ class _RunLoop:
     def run(self) -> None:
         """Every cycle of the run, each at its deadline (real time) or at once (lockstep)."""
         rig, timer = self.rig, self.timer
+        idle = (
+            rig.receive_commands_until
+            if self.mode is RunMode.REALTIME and rig.waits_on_commands
+            else None
+        )
         for k in range(self.cycles):
-            timer.wait(k)
+            timer.wait(k, idle)
             result = rig.cycle(k)
             if result.events:
                 self._on_events(result.events)

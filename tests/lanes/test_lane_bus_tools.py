@@ -15,6 +15,8 @@ from lane_runs import start_bench, subscribe_when_up, variant
 
 from bench.paths import configs_dir
 
+RECORDED_BYTES = 140_000
+
 
 def test_can_logger_records_lane_a_and_the_dbc_decodes_it(tmp_path: Path, endpoint: str) -> None:
     path = variant(tmp_path, "logged", {"duration_s = 6.0": "duration_s = 20.0"})
@@ -41,7 +43,13 @@ def test_can_logger_records_lane_a_and_the_dbc_decodes_it(tmp_path: Path, endpoi
             stdout=subprocess.DEVNULL,
             stderr=subprocess.PIPE,
         )
-        time.sleep(2.0)
+        # record about 2 s of traffic (~1700 lines/s of ~40 bytes), however long the logger
+        # took to start: a fixed sleep recorded too little on a loaded machine
+        deadline = time.monotonic() + 30.0
+        while time.monotonic() < deadline and logger.poll() is None:
+            if log.exists() and log.stat().st_size >= RECORDED_BYTES:
+                break
+            time.sleep(0.1)
         logger.send_signal(signal.SIGINT)
         logger.wait(10)
     finally:
