@@ -180,7 +180,8 @@ def measure(profile: BenchProfile, realtime_summaries: list[dict[str, Any]]) -> 
             bench_p50 <= allowed,
             "summary latency_us of the real-time run, median over lanes; lane i computes "
             "at cycle 1+i of the 5-cycle FCC frame (the staggered schedule that keeps each "
-            "1 ms cycle short), so 1-3 ms of it is schedule, not transport or compute",
+            "1 ms cycle short), so 1-3 ms of it is schedule, not transport or compute; "
+            f"per lane p50 minus that offset: {_beyond_schedule(realtime_summaries)}",
         ),
         BenchRow(
             "latency AHRS->command p99, in process (virtual)",
@@ -194,6 +195,19 @@ def measure(profile: BenchProfile, realtime_summaries: list[dict[str, Any]]) -> 
     ]
     rows.append(_across_processes(profile, fcc_us))
     return rows
+
+
+def _beyond_schedule(summaries: list[dict[str, Any]]) -> str:
+    """Each lane's median p50 less the cycles the staggered frame makes it wait (us)."""
+    rates = load_scenario(DEFAULT_SCENARIO).rates
+    cycle_us = 1e6 / rates.plant_hz
+    parts = []
+    for index, key in enumerate(summaries[0]["latency_us"] if summaries else ()):
+        p50s = [float(s["latency_us"][key]["p50"]) for s in summaries if s["latency_us"][key]["n"]]
+        if p50s:
+            beyond = statistics.median(p50s) - (1 + index) * cycle_us
+            parts.append(f"{key.removeprefix('can_')} {beyond:.0f}")
+    return ", ".join(parts) + " us"
 
 
 def _same_cycle(profile: BenchProfile) -> BenchRow:
@@ -250,6 +264,6 @@ def _across_processes(profile: BenchProfile, fcc_us: float) -> BenchRow:
         f"p50 median over lanes ({per_lane}), p99 {finite(bench_p99):.0f} us (worst lane); "
         f"{profile.process_lanes_s:g} s run of {PROCESS_SCENARIO} on udp_multicast, no faults; "
         f"lanes step on their inputs' arrival; each sample is 30 frames to three processes "
-        f"(about 20 us a frame to receive) on 2 cores shared by 4 processes, and the bench "
-        f"reads commands once per {1e3 / plant_hz:g} ms cycle{verdict}",
+        f"(about 20 us a frame to receive) on 2 cores shared by 4 processes; the bench "
+        f"waits for the commands between its {1e3 / plant_hz:g} ms cycles{verdict}",
     )
