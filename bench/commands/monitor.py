@@ -50,15 +50,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _connect(
-    endpoints: ZenohEndpoints, run: str, deadline: float | None
+    endpoints: ZenohEndpoints, run: str, deadline: float | None, stop: threading.Event
 ) -> MonitorSubscriber | None:
-    """A subscriber on the bench, retrying until ``deadline`` while nothing listens.
+    """A subscriber on the bench, retrying until ``deadline`` (or ``stop``) while nothing
+    listens.
 
     Progress goes to stderr so that stdout carries only monitor data.
     """
     where = ", ".join(endpoints.connect)
     announced = False
-    while True:
+    while not stop.is_set():
         try:
             subscriber = MonitorSubscriber(endpoints, run)
         except LinkConfigurationError:
@@ -67,10 +68,11 @@ def _connect(
             if not announced:
                 print(f"hilbench monitor: waiting for a bench at {where} ...", file=sys.stderr)
                 announced = True
-            time.sleep(_RETRY_S)
+            stop.wait(_RETRY_S)
         else:
             print(f"hilbench monitor: connected to {where}, run {run}", file=sys.stderr)
             return subscriber
+    return None
 
 
 def _fmt(payload: dict[str, Any]) -> str:
@@ -144,18 +146,18 @@ def run(args: argparse.Namespace) -> int:
     endpoints = ZenohEndpoints.join(args.connect)
     start = time.monotonic()
     deadline = None if args.duration is None else start + args.duration
-    try:
-        subscriber = _connect(endpoints, args.run, deadline)
-    except KeyboardInterrupt:
-        return 0
-    if subscriber is None:
-        print(f"no bench answered at {args.connect}", file=sys.stderr)
-        return 1
-    # From here Ctrl-C only sets a flag: the loop ends and the zenoh session closes cleanly,
-    # instead of a KeyboardInterrupt landing inside the library's teardown.
+    # Ctrl-C only sets a flag, from before the first connection attempt on: the loops end and
+    # the zenoh session closes cleanly, instead of a KeyboardInterrupt landing inside the
+    # library (or between connecting and closing, leaving a session open at exit)
     stop = threading.Event()
     previous = signal.signal(signal.SIGINT, lambda _signum, _frame: stop.set())
     try:
+        subscriber = _connect(endpoints, args.run, deadline, stop)
+        if subscriber is None:
+            if stop.is_set():
+                return 0
+            print(f"no bench answered at {args.connect}", file=sys.stderr)
+            return 1
         with subscriber:
             if args.once:
                 stop.wait(args.interval)
