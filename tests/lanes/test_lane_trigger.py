@@ -10,6 +10,7 @@ from collections.abc import Iterator
 
 import can
 import pytest
+from lane_support import level_sample
 
 from bench.clock import SimClock, WallClock
 from bench.lanes.process_lane import (
@@ -23,7 +24,6 @@ from bench.lanes.process_lane import (
 from bench.paths import configs_dir
 from links.can.canaerospace import LaneEncoder
 from links.can.idmap import load_id_map
-from plant.state import AhrsSample
 
 LANES = ("A", "B", "C")
 _channels = itertools.count()
@@ -48,25 +48,18 @@ def rig() -> Iterator[tuple[LaneProcess, dict[str, can.BusABC]]]:
 def _send(senders: dict[str, can.BusABC], lanes: tuple[str, ...], seq: int) -> None:
     id_map = load_id_map(configs_dir() / "can" / "canaerospace.toml")
     for name in lanes:
-        sample = AhrsSample(
-            lane=name,
-            seq=seq,
-            t_s=seq * 0.01,
-            p=0.0,
-            q=0.0,
-            r=0.0,
-            ax=0.0,
-            ay=0.0,
-            az=-9.80665,
-            phi=0.0,
-            theta=0.0,
-            psi=0.0,
-            beta=0.0,
-            quaternion=(1.0, 0.0, 0.0, 0.0),
-        )
+        sample = level_sample(name, seq)
         encoder = LaneEncoder(id_map, name)
         for frame in encoder.encode_ahrs(sample, 0.0):
             senders[name].send(frame)
+
+
+def _stepped_on_sample_7(lane: LaneProcess, senders: dict[str, can.BusABC]) -> WallClock:
+    """Every lane's sample 7 sent and stepped on (so none of it is fresh); the wall clock."""
+    clock = WallClock()
+    _send(senders, LANES, seq=7)
+    lane.step(clock.now())
+    return clock
 
 
 def test_complete_inputs_trigger_the_step_at_once(
@@ -94,9 +87,7 @@ def test_samples_already_stepped_on_do_not_trigger_and_the_watchdog_does(
     rig: tuple[LaneProcess, dict[str, can.BusABC]],
 ) -> None:
     lane, senders = rig
-    clock = WallClock()
-    _send(senders, LANES, seq=7)
-    lane.step(clock.now())  # consumes sample 7 of every lane
+    clock = _stepped_on_sample_7(lane, senders)
     last = clock.now()
     due = lane._wait_until_due(clock, last, _StopFlag(), os.getppid())
     assert due == pytest.approx(last + WATCHDOG_PERIODS * lane.period_s)
@@ -107,9 +98,7 @@ def test_a_silent_sensor_holds_the_step_up_only_for_the_grace(
     rig: tuple[LaneProcess, dict[str, can.BusABC]],
 ) -> None:
     lane, senders = rig
-    clock = WallClock()
-    _send(senders, LANES, seq=7)
-    lane.step(clock.now())
+    clock = _stepped_on_sample_7(lane, senders)
     _send(senders, ("A", "B"), seq=8)  # lane C's sensor says nothing
     start = clock.now()
     due = lane._wait_until_due(clock, start - lane.period_s, _StopFlag(), os.getppid())

@@ -10,7 +10,7 @@ from collections.abc import Iterator
 
 import can
 import pytest
-from lane_support import process_gone
+from lane_support import level_sample, process_gone
 
 from bench.lanes.pilot import controls_from_surfaces
 from bench.lanes.process_lane import health_name
@@ -23,7 +23,7 @@ from links.can.integrity import LaneReceiver
 from links.can.latency import LatencyTracker
 from links.zenoh.monitor import MonitorSubscriber
 from plant.aircraft import load_aircraft
-from plant.state import AhrsSample, Surfaces
+from plant.state import Surfaces
 
 SCENARIO = "triplex_process_lanes"
 SUFFIX = "-lanetest"
@@ -47,25 +47,6 @@ def buses(endpoint: str) -> Iterator[dict[str, can.BusABC]]:
             bus.shutdown()
 
 
-def _sample(lane: str, seq: int) -> AhrsSample:
-    return AhrsSample(
-        lane=lane,
-        seq=seq,
-        t_s=seq * 0.005,
-        p=0.0,
-        q=Q_RAD_S,
-        r=0.0,
-        ax=0.0,
-        ay=0.0,
-        az=-9.80665,
-        phi=0.0,
-        theta=0.0,
-        psi=0.0,
-        beta=0.0,
-        quaternion=(1.0, 0.0, 0.0, 0.0),
-    )
-
-
 def _fly(
     buses: dict[str, can.BusABC], seconds: float, tracker: LatencyTracker, receiver: LaneReceiver
 ) -> int:
@@ -81,7 +62,7 @@ def _fly(
         now = time.monotonic()
         for lane in LANES:
             tracker.note_sample_sent(lane, seq, now)
-            for frame in encoders[lane].encode_ahrs(_sample(lane, seq), now):
+            for frame in encoders[lane].encode_ahrs(level_sample(lane, seq, Q_RAD_S), now):
                 buses[lane].send(frame)
         for frame in encoders["B"].encode_pilot_controls(controls, now):
             buses["B"].send(frame)
