@@ -65,6 +65,8 @@ class LaneSet(Protocol):
 
     def reports(self, outputs: Mapping[str, LaneOutput | None]) -> dict[str, MonitorReport]: ...
 
+    def voted(self, outputs: Mapping[str, LaneOutput | None]) -> dict[str, float | None]: ...
+
     def alive(self, lane: str) -> bool: ...
 
     def apply_faults(self, t_s: float) -> None: ...
@@ -108,6 +110,13 @@ class InlineLaneSet:
         """The sensor-monitor reports of the lanes' latest outputs."""
         return {lane: out.report for lane, out in outputs.items() if out is not None}
 
+    def voted(self, outputs: Mapping[str, LaneOutput | None]) -> dict[str, float | None]:
+        """The body rates (rad/s) voted by the first lane with an output; empty if none."""
+        output = next((out for out in outputs.values() if out is not None), None)
+        if output is None:
+            return {}
+        return {signal: result.voted for signal, result in output.votes.items()}
+
     def alive(self, lane: str) -> bool:
         """False once the lane was killed."""
         return self._lanes.lanes[lane].alive
@@ -145,6 +154,10 @@ class RemoteLaneSet:
     def commands(self, now_s: float) -> Mapping[str, SurfaceCommand | None] | None:
         """None: the commands are on the lane buses, the rig reads them there."""
         return None
+
+    def voted(self, outputs: Mapping[str, LaneOutput | None]) -> dict[str, float | None]:
+        """Empty: what a lane outside the bench voted is not known here."""
+        return {}
 
 
 class _PilotSender:
@@ -228,6 +241,10 @@ class ProcessLaneSet(RemoteLaneSet):
     def reports(self, outputs: Mapping[str, LaneOutput | None]) -> dict[str, MonitorReport]:
         """The lanes' fresh sensor-monitor reports, from zenoh."""
         return self.health.reports()
+
+    def voted(self, outputs: Mapping[str, LaneOutput | None]) -> dict[str, float | None]:
+        """The body rates the first lane with a fresh health report voted, from zenoh."""
+        return self.health.voted()
 
     def alive(self, lane: str) -> bool:
         """True while the lane's process runs and is not stopped."""

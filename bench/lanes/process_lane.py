@@ -20,7 +20,8 @@ and then
    (IDs 400-403, normalised by the actuator limits: ``bench.lanes.pilot``),
 2. sends the command frames on its own lane's bus; their service code is the message code of
    the lane's own AHRS sample, so the bench measures latency on its clock alone,
-3. publishes its health (timing, receiver counters, its ``MonitorReport`` as JSON) on
+3. publishes its health (timing, receiver counters, its ``MonitorReport`` as JSON, its voted
+   body rates) on
    ``hilbench/<run>/lanes/<lane>.fcc`` (:func:`health_key`).
 
 Power-up: the lane listens, but votes and monitors nothing until every sensor lane of its
@@ -60,7 +61,7 @@ from bench.fcc.config import load_fcc_config
 from bench.fcc.lane import FccLane
 from bench.lanes.channels import lane_bus_config
 from bench.lanes.pilot import surfaces_from_controls
-from bench.lanes.report_codec import report_to_dict
+from bench.lanes.report_codec import VOTED_SIGNALS, report_to_dict
 from bench.paths import configs_dir
 from bench.scenario.loader import load_scenario
 from links.can.bus import open_bus
@@ -320,9 +321,17 @@ class LaneProcess:
             for frame in self.encoder.encode_command(output.command, now):
                 bus.send(frame)
             self.commands_sent += 1
-        self._publish(now, report_to_dict(output.report), computing=True)
+        voted = {signal: output.votes[signal].voted for signal in VOTED_SIGNALS}
+        self._publish(now, report_to_dict(output.report), computing=True, voted=voted)
 
-    def _publish(self, now: float, report: dict[str, Any] | None, *, computing: bool) -> None:
+    def _publish(
+        self,
+        now: float,
+        report: dict[str, Any] | None,
+        *,
+        computing: bool,
+        voted: dict[str, float | None] | None = None,
+    ) -> None:
         if self.publisher is None:
             return
         payload: dict[str, Any] = {
@@ -336,6 +345,7 @@ class LaneProcess:
             "overruns": self.overruns,
             "commands": self.commands_sent,
             "report": report,
+            "voted": voted,
         }
         if self.cycles % 20 == 1:  # percentiles and counters refreshed every 20 cycles
             self._slow_fields = {

@@ -1,7 +1,8 @@
-"""A lane's ``MonitorReport`` as JSON and back, for its health reports over zenoh."""
+"""A lane's ``MonitorReport`` and voted rates as JSON and back, for its health reports."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -52,3 +53,25 @@ def report_from_dict(data: Mapping[str, Any]) -> MonitorReport:
         )
     except (KeyError, TypeError, ValueError) as error:
         raise ReportDecodeError(f"lane monitor report {dict(data)!r}: {error}") from error
+
+
+VOTED_SIGNALS = ("p", "q", "r")
+"""The body rates a lane votes (rad/s), in the order of its health report's ``voted``."""
+
+
+def voted_from_dict(data: object) -> dict[str, float | None]:
+    """``{"p": .., "q": .., "r": ..}`` of finite floats or None; ReportDecodeError otherwise."""
+    if not isinstance(data, Mapping) or set(data) != set(VOTED_SIGNALS):
+        raise ReportDecodeError(f"lane voted rates {data!r}: need exactly {VOTED_SIGNALS}")
+    voted: dict[str, float | None] = {}
+    for signal in VOTED_SIGNALS:
+        value = data[signal]
+        if value is None:
+            voted[signal] = None
+        elif (
+            isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+        ):
+            voted[signal] = float(value)
+        else:
+            raise ReportDecodeError(f"lane voted rate {signal} = {value!r}: not a finite number")
+    return voted

@@ -373,6 +373,13 @@ class BenchRig:
         assert self._fcc is not None
         self._fcc.apply_faults(t_s)
 
+    def voted_rates(self) -> dict[str, float | None]:
+        """``p``, ``q``, ``r`` (rad/s) as the first lane that has voted them voted, wherever it
+        computes (empty when no lane has, or an external FCC does not say)."""
+        if self._fcc is None:
+            return {}
+        return self._fcc.voted(self.lane_outputs)
+
     def lane_alive(self, lane: str) -> bool:
         """Whether ``lane``'s FCC is computing (not killed, not stopped) as far as we know."""
         return self._fcc is not None and self._fcc.alive(lane)

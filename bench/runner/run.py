@@ -432,6 +432,10 @@ class _RunLoop:
         if output is not None:
             for signal_name, result in output.votes.items():
                 monitor.vote(signal_name, {**result.to_dict(), "t_s": rig.state.t_s})
+            return
+        # lanes in processes report only the voted values
+        for signal_name, voted in rig.voted_rates().items():
+            monitor.vote(signal_name, {"signal": signal_name, "voted": voted, "t_s": rig.state.t_s})
 
     def _send_lanes(self, monitor: MonitorPublisher) -> None:
         rig = self.rig

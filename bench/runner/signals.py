@@ -64,12 +64,12 @@ class SignalRow:
         named["xi_cmd_deg"] = deg(rig.demand.xi_rad)
         named["zeta_cmd_deg"] = deg(rig.demand.zeta_rad)
         named["sas_engaged"] = 1.0 if rig.sas_state.value == "engaged" else 0.0
-        output = next((o for o in rig.lane_outputs.values() if o is not None), None)
+        votes = rig.voted_rates()
         for stem, field in VOTED_SIGNALS:
             for lane in self.lanes:
                 sample = rig.samples.get(lane)
                 named[f"{stem}_{lane}"] = _NAN if sample is None else deg(getattr(sample, field))
-            voted = None if output is None else output.votes[field].voted
+            voted = votes.get(field)
             named[f"{stem}_voted"] = _NAN if voted is None else deg(voted)
         if shadow is not None:
             for name, value in _truth(shadow.state).items():

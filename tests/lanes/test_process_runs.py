@@ -9,10 +9,12 @@ import signal
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 from lane_runs import options, start_bench, subscribe_when_up, variant
 from lane_support import process_gone
 
+from bench.recording import read_signals
 from bench.runner.run import run_scenario
 from bench.scenario.loader import load_scenario
 
@@ -41,6 +43,13 @@ def test_shipped_scenario_detects_a_sigkilled_lane_and_flies_on(
     assert latency["can_A"]["n"] > 450 and latency["can_C"]["n"] > 450  # of 600 (100 Hz)
     assert latency["can_B"]["n"] < 0.7 * latency["can_A"]["n"]
     assert all(process_gone(pid) for pid in lanes["pids"].values())
+    # the voted rates come from the lanes' health reports: recorded, and near the truth
+    table = read_signals(outcome.folder / "signals.csv")
+    voted = np.asarray(table.column("q_dps_voted"))
+    truth = np.asarray(table.column("q_dps"))
+    recorded = np.isfinite(voted)
+    assert recorded.mean() > 0.9
+    assert np.max(np.abs(voted[recorded] - truth[recorded])) < 2.0  # deg/s: noise and lag
 
 
 def test_sigstop_is_detected_and_the_lane_stays_failed_after_sigcont(
