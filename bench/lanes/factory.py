@@ -16,6 +16,7 @@ import can
 from bench.errors import BenchError
 from bench.fcc.config import FccConfig
 from bench.fcc.lane import FccLane
+from bench.fcc.laws import ControlLaws
 from bench.lanes.hil_lanes import HilLaneSet, StepSource
 from bench.lanes.lane_sets import (
     ExternalLaneSet,
@@ -91,6 +92,7 @@ def build_lane_set(context: LaneSetContext) -> LaneSet:
             aircraft=context.aircraft,
             send=context.send,
             faults=scenario.faults,
+            laws=ControlLaws(context.fcc_config.laws, context.fcc_dt_s),
         )
     if scenario.mavlink.hil_enabled:
         endpoint = HilEndpoint(

@@ -11,6 +11,9 @@ before it reads the commands back from the lane buses:
 * :class:`ExternalLaneSet`: an FCC that is not ours answers on the buses; the bench sends the
   pilot controls and judges the commands alone (no reports).
 
+SAS parameter changes (a ground station's PARAM_SET) reach inline lanes' laws directly and
+lane processes over zenoh (``bench.lanes.parameters``); an external FCC refuses them.
+
 Lane-process faults: ``lane_kill`` SIGKILLs the process, ``lane_hang`` SIGSTOPs it (and, with
 a duration, SIGCONTs it after that). A resumed lane stays **failed** if the monitors
 confirmed it failed meanwhile (failed is latched: ``bench.fcc.lane_state``); its commands are
@@ -26,9 +29,12 @@ from typing import Any, Protocol
 
 import can
 
+from bench.errors import FccConfigError
 from bench.fcc.lane import LaneOutput
+from bench.fcc.laws import ControlLaws
 from bench.fcc.monitors import MonitorReport
 from bench.lanes.health import LaneHealthSubscriber
+from bench.lanes.parameters import ParameterSender
 from bench.lanes.pilot import controls_from_surfaces
 from bench.lanes.supervisor import LaneLaunch, LaneSupervisor
 from bench.runner.inline_lane import InlineFccLane, InlineFccLanes
@@ -66,6 +72,8 @@ class LaneSet(Protocol):
     def reports(self, outputs: Mapping[str, LaneOutput | None]) -> dict[str, MonitorReport]: ...
 
     def voted(self, outputs: Mapping[str, LaneOutput | None]) -> dict[str, float | None]: ...
+
+    def set_parameter(self, name: str, value: float) -> None: ...
 
     def alive(self, lane: str) -> bool: ...
 
@@ -109,6 +117,11 @@ class InlineLaneSet:
     def reports(self, outputs: Mapping[str, LaneOutput | None]) -> dict[str, MonitorReport]:
         """The sensor-monitor reports of the lanes' latest outputs."""
         return {lane: out.report for lane, out in outputs.items() if out is not None}
+
+    def set_parameter(self, name: str, value: float) -> None:
+        """Set one SAS parameter in every lane's laws; ``FccConfigError`` if refused."""
+        for lane in self._lanes.lanes.values():
+            lane.lane.laws.set_gain(name, value)
 
     def voted(self, outputs: Mapping[str, LaneOutput | None]) -> dict[str, float | None]:
         """The body rates (rad/s) voted by the first lane with an output; empty if none."""
@@ -159,6 +172,10 @@ class RemoteLaneSet:
         """Empty: what a lane outside the bench voted is not known here."""
         return {}
 
+    def set_parameter(self, name: str, value: float) -> None:
+        """Refused: an FCC that is not the bench's keeps its own parameters."""
+        raise FccConfigError(f"{name}: the FCC is external, its parameters are not the bench's")
+
 
 class _PilotSender:
     """Sends the pilot's demand as normalised PilotControls on every lane bus."""
@@ -190,10 +207,14 @@ class ProcessLaneSet(RemoteLaneSet):
         health: LaneHealthSubscriber,
         pilot: _PilotSender,
         faults: Sequence[ScheduledFault],
+        parameters: ParameterSender,
+        laws: ControlLaws,
     ) -> None:
         self.supervisor = supervisor
         self.health = health
         self._pilot = pilot
+        self._parameters = parameters
+        self._laws = laws
         self._pending = sorted(
             (
                 (fault.t_s, fault)
@@ -217,17 +238,29 @@ class ProcessLaneSet(RemoteLaneSet):
         aircraft: Aircraft,
         send: FrameSend,
         faults: Sequence[ScheduledFault],
+        laws: ControlLaws,
     ) -> ProcessLaneSet:
-        """Subscribe to the lanes' health, start them and wait for every READY."""
+        """Subscribe to the lanes' health, start them and wait for every READY.
+
+        ``laws`` is the bench's copy of the configured laws, against which parameter changes
+        are checked before they go to the lanes.
+        """
         names = [launch.lane for launch in launches]
         health = LaneHealthSubscriber(endpoint, run, names)
+        try:
+            parameters = ParameterSender(endpoint, run)
+        except BaseException:
+            health.close()
+            raise
         supervisor = supervisor_factory(launches)
         try:
             supervisor.start()
         except BaseException:
             health.close()
+            parameters.close()
             raise
-        return cls(supervisor, health, _PilotSender(id_map, names, aircraft, send), faults)
+        pilot = _PilotSender(id_map, names, aircraft, send)
+        return cls(supervisor, health, pilot, faults, parameters, laws)
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -245,6 +278,12 @@ class ProcessLaneSet(RemoteLaneSet):
     def voted(self, outputs: Mapping[str, LaneOutput | None]) -> dict[str, float | None]:
         """The body rates the first lane with a fresh health report voted, from zenoh."""
         return self.health.voted()
+
+    def set_parameter(self, name: str, value: float) -> None:
+        """Check the change against the bench's copy of the laws (``FccConfigError`` if
+        refused), then send it to every lane process (each reports its ``gains``)."""
+        self._laws.set_gain(name, value)
+        self._parameters.send(name, value)
 
     def alive(self, lane: str) -> bool:
         """True while the lane's process runs and is not stopped."""
@@ -281,6 +320,7 @@ class ProcessLaneSet(RemoteLaneSet):
             self.supervisor.close()
         finally:
             self.health.close()
+            self._parameters.close()
 
 
 class ExternalLaneSet(RemoteLaneSet):

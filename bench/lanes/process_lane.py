@@ -21,8 +21,11 @@ and then
 2. sends the command frames on its own lane's bus; their service code is the message code of
    the lane's own AHRS sample, so the bench measures latency on its clock alone,
 3. publishes its health (timing, receiver counters, its ``MonitorReport`` as JSON, its voted
-   body rates) on
+   body rates, its SAS parameters) on
    ``hilbench/<run>/lanes/<lane>.fcc`` (:func:`health_key`).
+
+SAS parameter changes from the bench (``bench.lanes.parameters``) are applied at the start of
+the step after they arrive.
 
 Power-up: the lane listens, but votes and monitors nothing until every sensor lane of its
 group has delivered a sample (the bench starts sending after the handshake; judging that
@@ -56,10 +59,11 @@ import can
 import numpy as np
 
 from bench.clock import Clock, ScaledClock, WallClock
-from bench.errors import ScenarioError
+from bench.errors import FccConfigError, ScenarioError
 from bench.fcc.config import load_fcc_config
 from bench.fcc.lane import FccLane
 from bench.lanes.channels import lane_bus_config
+from bench.lanes.parameters import ParameterInbox
 from bench.lanes.pilot import surfaces_from_controls
 from bench.lanes.report_codec import VOTED_SIGNALS, report_to_dict
 from bench.paths import configs_dir
@@ -173,6 +177,9 @@ class LaneProcess:
         }
         self.buses: dict[str, can.BusABC] = {}
         self.publisher: MonitorPublisher | None = None
+        self.inbox: ParameterInbox | None = None
+        self.params_applied = 0
+        self.params_refused = 0
         self.cycles = 0
         self.skipped = 0
         self.overruns = 0
@@ -190,14 +197,17 @@ class LaneProcess:
             self.publisher = MonitorPublisher(
                 self.run_name, self.options.zenoh_endpoint, rate_hz={"lanes": 0.0}
             )
+            self.inbox = ParameterInbox(self.options.zenoh_endpoint, self.run_name)
         except BaseException:
             self.close()
             raise
 
     def close(self) -> None:
-        """Close the buses and the publisher; closing twice is harmless."""
+        """Close the buses, the publisher and the parameter inbox; twice is harmless."""
         if self.publisher is not None:
             self.publisher.close()
+        if self.inbox is not None:
+            self.inbox.close()
         for bus in self.buses.values():
             bus.shutdown()
         self.buses.clear()
@@ -301,6 +311,7 @@ class LaneProcess:
     def step(self, now: float, *, computing: bool = True) -> None:
         """One FCC cycle at lane time ``now`` (see the module docstring)."""
         self._drain(now)
+        self._apply_parameters()
         self.cycles += 1
         samples: dict[str, AhrsSample | None] = {
             lane: self.receivers[lane].latest_ahrs(now) for lane in self.fcc.group
@@ -323,6 +334,18 @@ class LaneProcess:
             self.commands_sent += 1
         voted = {signal: output.votes[signal].voted for signal in VOTED_SIGNALS}
         self._publish(now, report_to_dict(output.report), computing=True, voted=voted)
+
+    def _apply_parameters(self) -> None:
+        """The SAS parameter changes that arrived, into this lane's laws (refusals counted)."""
+        if self.inbox is None:
+            return
+        for name, value in self.inbox.take():
+            try:
+                self.fcc.laws.set_gain(name, value)
+            except FccConfigError:
+                self.params_refused += 1
+            else:
+                self.params_applied += 1
 
     def _publish(
         self,
@@ -351,6 +374,12 @@ class LaneProcess:
             self._slow_fields = {
                 "lateness_us": self.lateness_us(),
                 "rejects": {lane: r.counters() for lane, r in self.receivers.items()},
+                "gains": self.fcc.laws.parameters(),
+                "params": {
+                    "applied": self.params_applied,
+                    "refused": self.params_refused,
+                    "invalid": 0 if self.inbox is None else self.inbox.invalid,
+                },
             }
         payload.update(self._slow_fields)
         self.publisher.lane(health_name(self.options.lane), payload)

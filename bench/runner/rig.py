@@ -29,6 +29,7 @@ from typing import Any
 import can
 
 from bench.clock import Clock
+from bench.errors import FccConfigError
 from bench.fcc.config import FccConfig
 from bench.fcc.events import FccEvent
 from bench.fcc.lane import LaneOutput
@@ -372,6 +373,12 @@ class BenchRig:
     def _apply_lane_faults(self, t_s: float) -> None:
         assert self._fcc is not None
         self._fcc.apply_faults(t_s)
+
+    def set_parameter(self, name: str, value: float) -> None:
+        """Set one SAS parameter wherever the lanes compute; ``FccConfigError`` if refused."""
+        if self._fcc is None:
+            raise FccConfigError(f"{name}: the FCC lanes are closed")
+        self._fcc.set_parameter(name, value)
 
     def voted_rates(self) -> dict[str, float | None]:
         """``p``, ``q``, ``r`` (rad/s) as the first lane that has voted them voted, wherever it

@@ -2,7 +2,8 @@
 
 Ground-station requests are decided here, against the rig: SAS engage/disengage goes to the
 redundancy manager, ``MAV_CMD_INJECT_FAILURE`` becomes AHRS lane faults, parameter changes
-reach every lane's control laws (a refused value keeps the old one on the vehicle too).
+reach every lane's control laws, in the bench or in lane processes (a refused value keeps the
+old one on the vehicle too; an external FCC refuses them all).
 """
 
 from __future__ import annotations
@@ -49,7 +50,7 @@ class VehicleLink:
     def __init__(self, rig: BenchRig, url: str, tlog_path: Path | None) -> None:
         self._rig = rig
         inline = next(iter(rig.fcc_lanes.values()), None)
-        # lanes in other processes (or an external FCC): the configured laws, read-only here
+        # lanes in other processes (or an external FCC): the configured laws
         laws = (
             inline.lane.laws
             if inline is not None
@@ -66,15 +67,8 @@ class VehicleLink:
         """Serve the ground station and apply accepted parameter changes to every lane."""
         self.telemetry.poll(now_s)
         for change in self.parameters.take_changes():
-            if not self._rig.fcc_lanes:
-                self.parameters.set(change.name, change.old)
-                self.telemetry.statustext(
-                    _SEVERITY_WARNING, "param refused: the FCC lanes run outside the bench"
-                )
-                continue
             try:
-                for fcc_lane in self._rig.fcc_lanes.values():
-                    fcc_lane.lane.laws.set_gain(change.name, change.new)
+                self._rig.set_parameter(change.name, change.new)
             except FccConfigError as error:
                 self.parameters.set(change.name, change.old)
                 self.telemetry.statustext(_SEVERITY_WARNING, f"param refused: {error}")

@@ -12,6 +12,7 @@ import can
 import pytest
 from lane_support import level_sample, process_gone
 
+from bench.lanes.parameters import ParameterSender
 from bench.lanes.pilot import controls_from_surfaces
 from bench.lanes.process_lane import health_name
 from bench.lanes.report_codec import report_from_dict
@@ -21,7 +22,7 @@ from links.can.canaerospace import LaneEncoder
 from links.can.idmap import load_id_map
 from links.can.integrity import LaneReceiver
 from links.can.latency import LatencyTracker
-from links.zenoh.monitor import MonitorSubscriber
+from links.zenoh.monitor import MonitorMessage, MonitorSubscriber
 from plant.aircraft import load_aircraft
 from plant.state import Surfaces
 
@@ -114,6 +115,44 @@ def test_lane_answers_with_traced_commands_and_reports_health(
         supervisor.close()
         assert supervisor.returncodes()["B"] == 0  # SIGTERM: a clean exit
     assert process_gone(pid)
+
+
+def test_parameter_changes_reach_the_lane_and_bad_ones_are_counted(
+    endpoint: str, buses: dict[str, can.BusABC]
+) -> None:
+    id_map = load_id_map(configs_dir() / "can" / "canaerospace.toml")
+    tracker = LatencyTracker()
+    receiver = LaneReceiver(id_map, "B", latency=tracker)
+    with (
+        MonitorSubscriber(endpoint, run="lanetest") as health,
+        LaneSupervisor(
+            [LaneLaunch("B")],
+            scenario=SCENARIO,
+            run="lanetest",
+            endpoint=endpoint,
+            channel_suffix=SUFFIX,
+        ) as supervisor,
+        ParameterSender(endpoint, "lanetest") as sender,
+    ):
+        supervisor.start()
+        _fly(buses, 0.3, tracker, receiver)
+        sender.send("SAS_Q_GAIN1", 0.3)
+        sender.send("SAS_Q_GAIN1", 99.0)  # beyond the gearing limit: refused by the lane
+        sender.send("NO_SUCH_PARAM", 1.0)  # refused
+        sender.publish_raw(b"not json")  # malformed: counted, dropped
+        _fly(buses, 0.7, tracker, receiver)
+        command = receiver.latest_command(time.monotonic())
+        assert command is not None
+        assert command.surfaces.eta_rad == pytest.approx(PILOT.eta_rad - 0.3 * Q_RAD_S, abs=1e-6)
+
+        def counted(m: MonitorMessage) -> bool:
+            params = m.payload.get("params") or {}
+            return m.name == health_name("B") and params.get("refused") == 2
+
+        message = health.wait_for(counted, 5.0)
+        assert message is not None
+        assert message.payload["params"] == {"applied": 1, "refused": 2, "invalid": 1}
+        assert message.payload["gains"]["SAS_Q_GAIN1"] == pytest.approx(0.3)
 
 
 def test_sigstop_silences_the_lane_and_sigcont_resumes_without_a_burst(
