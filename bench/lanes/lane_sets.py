@@ -75,6 +75,8 @@ class LaneSet(Protocol):
 
     def set_parameter(self, name: str, value: float) -> None: ...
 
+    def prefetch(self) -> None: ...
+
     def alive(self, lane: str) -> bool: ...
 
     def apply_faults(self, t_s: float) -> None: ...
@@ -117,6 +119,10 @@ class InlineLaneSet:
     def reports(self, outputs: Mapping[str, LaneOutput | None]) -> dict[str, MonitorReport]:
         """The sensor-monitor reports of the lanes' latest outputs."""
         return {lane: out.report for lane, out in outputs.items() if out is not None}
+
+    def prefetch(self) -> None:
+        """Read the FCC-side buses into the lanes' queues now (see ``InlineFccLanes.read``)."""
+        self._lanes.read()
 
     def set_parameter(self, name: str, value: float) -> None:
         """Set one SAS parameter in every lane's laws; ``FccConfigError`` if refused."""
@@ -171,6 +177,9 @@ class RemoteLaneSet:
     def voted(self, outputs: Mapping[str, LaneOutput | None]) -> dict[str, float | None]:
         """Empty: what a lane outside the bench voted is not known here."""
         return {}
+
+    def prefetch(self) -> None:
+        """Nothing: the lanes read their own buses."""
 
     def set_parameter(self, name: str, value: float) -> None:
         """Refused: an FCC that is not the bench's keeps its own parameters."""

@@ -99,23 +99,28 @@ class InlineFccLanes:
     def step_lane(
         self, name: str, now_s: float, pilot: Surfaces, qbar_pa: float
     ) -> LaneOutput | None:
-        """Read every FCC-side bus once, then step lane ``name`` on the frames it has not seen.
+        """Read every FCC-side bus, then step lane ``name`` on the frames it has not seen.
 
         Frames read for the other lanes wait in their own queues until their turn, so lanes
         stepped in different plant cycles (the runner staggers them) still see every frame.
         """
-        for sensor_lane, bus in self._buses.items():
-            listeners = self._listeners[sensor_lane]
-            recv = bus.recv
-            while (message := recv(0.0)) is not None:
-                for queue in listeners:
-                    queue.append(message)
+        self.read()
         lane = self.lanes[name]
         pending = self._pending[name]
         output = lane.step(now_s, pilot, qbar_pa, pending)
         for queue in pending.values():
             queue.clear()
         return output
+
+    def read(self) -> None:
+        """Move every frame waiting on the FCC-side buses into the queues of the lanes that
+        listen to that bus (a lane feeds them to its receivers at its next step)."""
+        for sensor_lane, bus in self._buses.items():
+            listeners = self._listeners[sensor_lane]
+            recv = bus.recv
+            while (message := recv(0.0)) is not None:
+                for queue in listeners:
+                    queue.append(message)
 
     def close(self) -> None:
         """Shut every bus down; closing twice is harmless."""

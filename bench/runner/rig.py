@@ -222,6 +222,17 @@ class BenchRig:
         self._garbage_sent = 0
 
     @property
+    def manager_phase(self) -> int:
+        """The cycle of the FCC frame in which the commands are read and managed."""
+        return self._manager_phase
+
+    def prefetch_lane_frames(self) -> None:
+        """Let the FCC side read the frames waiting on its buses now (in a cycle's slack)
+        rather than at the next lane step; nothing else changes."""
+        assert self._fcc is not None
+        self._fcc.prefetch()
+
+    @property
     def sas_state(self) -> SasState:
         """The SAS engagement as the redundancy manager holds it."""
         return self.manager.sas

@@ -227,6 +227,17 @@ _LOG_BACKLOG = 2000
 """Frames the CAN logs may hold back before they are written whatever the cycle."""
 _SLACK_MARGIN_S = 0.0002
 """Work done in a cycle's slack (shadow, logs) stops this long before the next deadline."""
+_PREFETCH_S = 0.00015
+"""Slack the FCC side's read of a frame's AHRS needs (about 30 frames) to be started."""
+
+
+def quiet_cycle(period: int, fcc_every: int, manager_phase: int, record_every: int) -> int:
+    """The cycle within ``period`` for a side task (telemetry): the last FCC manager cycle (the
+    lightest of the FCC frame) that records no row, else the period's last cycle."""
+    for k in range(period - 1, -1, -1):
+        if k % fcc_every == manager_phase and k % record_every != record_every - 1:
+            return k
+    return period - 1
 
 
 class _CanLogs:
@@ -301,6 +312,9 @@ class _RunLoop:
         self.record_every = round(rates.plant_hz / rates.record_hz)
         self.monitor_every = round(rates.plant_hz / rates.monitor_hz)
         self.telemetry_every = round(rates.plant_hz / rates.telemetry_hz)
+        self.telemetry_cycle = quiet_cycle(
+            self.telemetry_every, rig.fcc_every, rig.manager_phase, self.record_every
+        )
         self.events: list[dict[str, Any]] = []
         self.transients: list[dict[str, Any]] = []
         self.completed = 0
@@ -330,7 +344,7 @@ class _RunLoop:
             if self.vehicle is not None:
                 now = self.clock.now()
                 self.vehicle.poll(now)
-                if step % self.telemetry_every == 0:
+                if k % self.telemetry_every == self.telemetry_cycle:
                     self.vehicle.publish(now)
             if self.monitor is not None:
                 if step % self.monitor_every == 0:
@@ -345,9 +359,12 @@ class _RunLoop:
 
     def _use_slack(self, step: int) -> None:
         """Work that may wait, done until shortly before the next deadline (in lockstep the
-        clock stands still, so all of it): the no-SAS shadow catches up, then the CAN logs."""
+        clock stands still, so all of it): the FCC side reads the frames just sent (else the
+        next lane step does), the no-SAS shadow catches up, then the CAN logs are written."""
         now = self.clock.now
         stop_s = self.timer.deadline(step) - _SLACK_MARGIN_S
+        if now() < stop_s - _PREFETCH_S:
+            self.rig.prefetch_lane_frames()
         if self.can_logs is not None and self.can_logs.backlog >= _LOG_BACKLOG:
             self.can_logs.flush()
         if self.shadow is not None and not self.shadow.catch_up(step, lambda: now() < stop_s):
