@@ -170,15 +170,16 @@ def test_sigstop_silences_the_lane_and_sigcont_resumes_without_a_burst(
     ) as supervisor:
         supervisor.start()
         _fly(buses, 0.5, tracker, receiver)
-        before = tracker.stats("B").n
         supervisor.hang("B")
+        _fly(buses, 0.3, tracker, receiver)  # commands already in flight still land
+        settled = tracker.stats("B").n
         _fly(buses, 0.5, tracker, receiver)
-        during = tracker.stats("B").n - before
+        during = tracker.stats("B").n - settled
         assert supervisor.alive("B") and supervisor.stopped("B")
         supervisor.resume("B")
         _fly(buses, 0.5, tracker, receiver)
-        after = tracker.stats("B").n - before - during
-    assert during <= 5  # at most the frames already in flight when it stopped
+        after = tracker.stats("B").n - settled - during
+    assert during == 0  # a stopped lane sends nothing new
     assert after > 30  # it answers again after SIGCONT
     assert receiver.counters()["code_repeat"] == 0
 

@@ -43,13 +43,20 @@ def test_shipped_scenario_detects_a_sigkilled_lane_and_flies_on(
     assert latency["can_A"]["n"] > 450 and latency["can_C"]["n"] > 450  # of 600 (100 Hz)
     assert latency["can_B"]["n"] < 0.7 * latency["can_A"]["n"]
     assert all(process_gone(pid) for pid in lanes["pids"].values())
-    # the voted rates come from the lanes' health reports: recorded, and near the truth
+    # the voted rates come from the lanes' health reports: recorded, and each one the truth
+    # of the last 150 ms (the 100 ms a report may age, and the samples' way to the lane)
+    # within the AHRS noise (0.06 deg/s)
     table = read_signals(outcome.folder / "signals.csv")
     voted = np.asarray(table.column("q_dps_voted"))
     truth = np.asarray(table.column("q_dps"))
-    recorded = np.isfinite(voted)
-    assert recorded.mean() > 0.9
-    assert np.max(np.abs(voted[recorded] - truth[recorded])) < 2.0  # deg/s: noise and lag
+    assert np.isfinite(voted).mean() > 0.9
+    window = 15  # rows at 100 Hz
+    errors = [
+        float(np.min(np.abs(truth[i - window : i + 1] - voted[i])))
+        for i in range(window, voted.size)
+        if np.isfinite(voted[i])
+    ]
+    assert max(errors) < 0.3
 
 
 def test_sigstop_is_detected_and_the_lane_stays_failed_after_sigcont(
