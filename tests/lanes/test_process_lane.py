@@ -7,6 +7,7 @@ import math
 import signal
 import time
 from collections.abc import Iterator
+from dataclasses import dataclass
 
 import can
 import pytest
@@ -78,12 +79,21 @@ def _fly(
     return seq
 
 
-def test_lane_answers_with_traced_commands_and_reports_health(
-    endpoint: str, buses: dict[str, can.BusABC]
-) -> None:
+@dataclass
+class LaneB:
+    """Lane B running as a process, its health on zenoh, and our reading of its commands."""
+
+    supervisor: LaneSupervisor
+    health: MonitorSubscriber
+    tracker: LatencyTracker
+    receiver: LaneReceiver
+
+
+@pytest.fixture
+def lane_b(endpoint: str) -> Iterator[LaneB]:
+    """Lane B started (READY) on the test buses, with a health subscriber."""
     id_map = load_id_map(configs_dir() / "can" / "canaerospace.toml")
     tracker = LatencyTracker()
-    receiver = LaneReceiver(id_map, "B", latency=tracker)
     with (
         MonitorSubscriber(endpoint, run="lanetest") as health,
         LaneSupervisor(
@@ -95,90 +105,74 @@ def test_lane_answers_with_traced_commands_and_reports_health(
         ) as supervisor,
     ):
         supervisor.start()
-        pid = supervisor.pids()["B"]
-        _fly(buses, 1.0, tracker, receiver)
-        command = receiver.latest_command(time.monotonic())
-        assert command is not None
-        # eta = pilot - G_q q with G_q = 0.12 deg per deg/s (the scenario's gain)
-        expected = PILOT.eta_rad - 0.12 * Q_RAD_S
-        assert command.surfaces.eta_rad == pytest.approx(expected, abs=1e-6)
-        stats = tracker.stats("B")
-        assert stats.n > 50  # the service code traced the commands to our samples
-        assert 0.0 < stats.p50_s < 0.1
-        message = health.wait_for(
-            lambda m: m.name == health_name("B") and m.payload.get("report") is not None, 5.0
-        )
-        assert message is not None
-        assert message.payload["pid"] == pid
-        report = report_from_dict(message.payload["report"])
-        assert report.failed == frozenset()
-        supervisor.close()
-        assert supervisor.returncodes()["B"] == 0  # SIGTERM: a clean exit
+        yield LaneB(supervisor, health, tracker, LaneReceiver(id_map, "B", latency=tracker))
+
+
+def test_lane_answers_with_traced_commands_and_reports_health(
+    buses: dict[str, can.BusABC], lane_b: LaneB
+) -> None:
+    supervisor, tracker, receiver = lane_b.supervisor, lane_b.tracker, lane_b.receiver
+    pid = supervisor.pids()["B"]
+    _fly(buses, 1.0, tracker, receiver)
+    command = receiver.latest_command(time.monotonic())
+    assert command is not None
+    # eta = pilot - G_q q with G_q = 0.12 deg per deg/s (the scenario's gain)
+    expected = PILOT.eta_rad - 0.12 * Q_RAD_S
+    assert command.surfaces.eta_rad == pytest.approx(expected, abs=1e-6)
+    stats = tracker.stats("B")
+    assert stats.n > 50  # the service code traced the commands to our samples
+    assert 0.0 < stats.p50_s < 0.1
+    message = lane_b.health.wait_for(
+        lambda m: m.name == health_name("B") and m.payload.get("report") is not None, 5.0
+    )
+    assert message is not None
+    assert message.payload["pid"] == pid
+    report = report_from_dict(message.payload["report"])
+    assert report.failed == frozenset()
+    supervisor.close()
+    assert supervisor.returncodes()["B"] == 0  # SIGTERM: a clean exit
     assert process_gone(pid)
 
 
 def test_parameter_changes_reach_the_lane_and_bad_ones_are_counted(
-    endpoint: str, buses: dict[str, can.BusABC]
+    endpoint: str, buses: dict[str, can.BusABC], lane_b: LaneB
 ) -> None:
-    id_map = load_id_map(configs_dir() / "can" / "canaerospace.toml")
-    tracker = LatencyTracker()
-    receiver = LaneReceiver(id_map, "B", latency=tracker)
-    with (
-        MonitorSubscriber(endpoint, run="lanetest") as health,
-        LaneSupervisor(
-            [LaneLaunch("B")],
-            scenario=SCENARIO,
-            run="lanetest",
-            endpoint=endpoint,
-            channel_suffix=SUFFIX,
-        ) as supervisor,
-        ParameterSender(endpoint, "lanetest") as sender,
-    ):
-        supervisor.start()
+    tracker, receiver = lane_b.tracker, lane_b.receiver
+    with ParameterSender(endpoint, "lanetest") as sender:
         _fly(buses, 0.3, tracker, receiver)
         sender.send("SAS_Q_GAIN1", 0.3)
         sender.send("SAS_Q_GAIN1", 99.0)  # beyond the gearing limit: refused by the lane
         sender.send("NO_SUCH_PARAM", 1.0)  # refused
         sender.publish_raw(b"not json")  # malformed: counted, dropped
         _fly(buses, 0.7, tracker, receiver)
-        command = receiver.latest_command(time.monotonic())
-        assert command is not None
-        assert command.surfaces.eta_rad == pytest.approx(PILOT.eta_rad - 0.3 * Q_RAD_S, abs=1e-6)
+    command = receiver.latest_command(time.monotonic())
+    assert command is not None
+    assert command.surfaces.eta_rad == pytest.approx(PILOT.eta_rad - 0.3 * Q_RAD_S, abs=1e-6)
 
-        def counted(m: MonitorMessage) -> bool:
-            params = m.payload.get("params") or {}
-            return m.name == health_name("B") and params.get("refused") == 2
+    def counted(m: MonitorMessage) -> bool:
+        params = m.payload.get("params") or {}
+        return m.name == health_name("B") and params.get("refused") == 2
 
-        message = health.wait_for(counted, 5.0)
-        assert message is not None
-        assert message.payload["params"] == {"applied": 1, "refused": 2, "invalid": 1}
-        assert message.payload["gains"]["SAS_Q_GAIN1"] == pytest.approx(0.3)
+    message = lane_b.health.wait_for(counted, 5.0)
+    assert message is not None
+    assert message.payload["params"] == {"applied": 1, "refused": 2, "invalid": 1}
+    assert message.payload["gains"]["SAS_Q_GAIN1"] == pytest.approx(0.3)
 
 
 def test_sigstop_silences_the_lane_and_sigcont_resumes_without_a_burst(
-    endpoint: str, buses: dict[str, can.BusABC]
+    buses: dict[str, can.BusABC], lane_b: LaneB
 ) -> None:
-    id_map = load_id_map(configs_dir() / "can" / "canaerospace.toml")
-    tracker = LatencyTracker()
-    receiver = LaneReceiver(id_map, "B", latency=tracker)
-    with LaneSupervisor(
-        [LaneLaunch("B")],
-        scenario=SCENARIO,
-        run="lanetest",
-        endpoint=endpoint,
-        channel_suffix=SUFFIX,
-    ) as supervisor:
-        supervisor.start()
-        _fly(buses, 0.5, tracker, receiver)
-        supervisor.hang("B")
-        _fly(buses, 0.3, tracker, receiver)  # commands already in flight still land
-        settled = tracker.stats("B").n
-        _fly(buses, 0.5, tracker, receiver)
-        during = tracker.stats("B").n - settled
-        assert supervisor.alive("B") and supervisor.stopped("B")
-        supervisor.resume("B")
-        _fly(buses, 0.5, tracker, receiver)
-        after = tracker.stats("B").n - settled - during
+    supervisor, tracker, receiver = lane_b.supervisor, lane_b.tracker, lane_b.receiver
+    _fly(buses, 0.5, tracker, receiver)
+    supervisor.hang("B")
+    _fly(buses, 0.3, tracker, receiver)  # commands already in flight still land
+    settled = tracker.stats("B").n
+    _fly(buses, 0.5, tracker, receiver)
+    during = tracker.stats("B").n - settled
+    assert supervisor.alive("B") and supervisor.stopped("B")
+    supervisor.resume("B")
+    _fly(buses, 0.5, tracker, receiver)
+    after = tracker.stats("B").n - settled - during
     assert during == 0  # a stopped lane sends nothing new
     assert after > 30  # it answers again after SIGCONT
     assert receiver.counters()["code_repeat"] == 0
