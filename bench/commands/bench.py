@@ -13,7 +13,7 @@ HELP = "benchmark throughput, lateness, latency, codecs, memory and scaling agai
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``hilbench bench``."""
     parser.add_argument(
-        "--quick", action="store_true", help="short runs (well under a minute), for smoke tests"
+        "--quick", action="store_true", help="short runs (about a minute), for smoke tests"
     )
     parser.add_argument("--json", type=Path, metavar="FILE", help="also write every row as JSON")
     parser.add_argument(
