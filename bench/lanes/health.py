@@ -20,9 +20,9 @@ import zenoh
 from bench.fcc.monitors import MonitorReport
 from bench.lanes.process_lane import health_name
 from bench.lanes.report_codec import ReportDecodeError, report_from_dict, voted_from_dict
-from links.errors import FrameError, LinkConfigurationError
+from links.errors import FrameError
 from links.zenoh.monitor import decode_payload
-from links.zenoh.session import close_session, open_hub_or_join, sync_with_hub
+from links.zenoh.session import close_session, open_hub_or_join, subscribe_synced
 
 FRESH_S = 0.1
 """A report older than this (bench monotonic seconds) is not used."""
@@ -48,14 +48,13 @@ class LaneHealthSubscriber:
         self.invalid = 0
         self._session, _role = open_hub_or_join(endpoint)
         prefix = f"hilbench/{run}/lanes"
-        try:
-            self._session.declare_subscriber(f"{prefix}/*", self._on_sample)
-            sync_with_hub(self._session, prefix)
-        except (zenoh.ZError, LinkConfigurationError) as error:
-            close_session(self._session)
-            raise LinkConfigurationError(
-                f"lane health subscriber on {endpoint}: {error}"
-            ) from error
+        subscribe_synced(
+            self._session,
+            f"{prefix}/*",
+            self._on_sample,
+            f"lane health subscriber on {endpoint}",
+            sync_key=prefix,
+        )
         self._closed = False
 
     def _on_sample(self, sample: zenoh.Sample) -> None:

@@ -19,7 +19,7 @@ import zenoh
 from bench.errors import BenchError
 from links.errors import FrameError, LinkConfigurationError
 from links.zenoh.monitor import decode_payload, encode_payload
-from links.zenoh.session import close_session, open_hub_or_join, sync_with_hub
+from links.zenoh.session import close_session, open_hub_or_join, subscribe_synced
 
 MAX_PENDING = 256
 """Changes a lane holds between two of its steps (the oldest go first beyond that)."""
@@ -96,12 +96,9 @@ class ParameterInbox:
         self._pending: deque[tuple[str, float]] = deque(maxlen=MAX_PENDING)
         self.invalid = 0
         self._session, _role = open_hub_or_join(endpoint)
-        try:
-            self._session.declare_subscriber(params_key(run), self._on_sample)
-            sync_with_hub(self._session, params_key(run))
-        except (zenoh.ZError, LinkConfigurationError) as error:
-            close_session(self._session)
-            raise LinkConfigurationError(f"parameter inbox on {endpoint}: {error}") from error
+        subscribe_synced(
+            self._session, params_key(run), self._on_sample, f"parameter inbox on {endpoint}"
+        )
         self._closed = False
 
     def _on_sample(self, sample: zenoh.Sample) -> None:

@@ -39,7 +39,7 @@ from links.zenoh.session import (
     close_session,
     open_hub_or_join,
     open_session,
-    sync_with_hub,
+    subscribe_synced,
 )
 
 __all__ = ["ENDPOINT_ENV", "KEY_PREFIX", "ZenohBus", "channel_key"]
@@ -122,13 +122,17 @@ class ZenohBus(BusABC):
                 congestion_control=_CONGESTION[congestion],
                 express=True,
             )
-            self._subscriber = self._session.declare_subscriber(self.key_expr, self._on_sample)
-            sync_with_hub(self._session, self.key_expr)
-        except (zenoh.ZError, LinkConfigurationError) as error:
+        except zenoh.ZError as error:
             close_session(self._session)
             raise LinkConfigurationError(
                 f"zenoh CAN channel {self.channel_name} ({where}): {error}"
             ) from error
+        subscribe_synced(
+            self._session,
+            self.key_expr,
+            self._on_sample,
+            f"zenoh CAN channel {self.channel_name} ({where})",
+        )
         self._open = True
         self.channel_info = f"zenoh CAN channel {self.channel_name} ({self.role}, {where})"
         super().__init__(channel=channel, receive_own_messages=receive_own_messages, **kwargs)

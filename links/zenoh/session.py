@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import contextlib
 import json
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any, Literal
@@ -33,6 +33,7 @@ __all__ = [
     "close_session",
     "open_hub_or_join",
     "open_session",
+    "subscribe_synced",
     "sync_with_hub",
 ]
 
@@ -236,3 +237,25 @@ def sync_with_hub(session: zenoh.Session, key_expr: str, timeout_s: float = 2.0)
             pass
     except zenoh.ZError as error:
         raise LinkConfigurationError(f"zenoh sync on {key_expr} failed: {error}") from error
+
+
+def subscribe_synced(
+    session: zenoh.Session,
+    key_expr: str,
+    callback: Callable[[zenoh.Sample], None],
+    what: str,
+    *,
+    sync_key: str | None = None,
+) -> None:
+    """Subscribe ``callback`` to ``key_expr`` and return once the hub routes it to us
+    (:func:`sync_with_hub` on ``sync_key``, by default ``key_expr``).
+
+    On failure ``session`` is closed (the caller opened it for this) and the
+    ``LinkConfigurationError`` starts with ``what``.
+    """
+    try:
+        session.declare_subscriber(key_expr, callback)
+        sync_with_hub(session, sync_key or key_expr)
+    except (zenoh.ZError, LinkConfigurationError) as error:
+        close_session(session)
+        raise LinkConfigurationError(f"{what}: {error}") from error
