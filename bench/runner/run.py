@@ -359,12 +359,13 @@ class _RunLoop:
 
     def _use_slack(self, step: int) -> None:
         """Work that may wait, done until shortly before the next deadline (in lockstep the
-        clock stands still, so all of it): the FCC side reads the frames just sent (else the
-        next lane step does), the no-SAS shadow catches up, then the CAN logs are written."""
+        clock stands still, so all of it): in an AHRS cycle the FCC side reads the frames
+        just sent (else the next lane step does), the no-SAS shadow catches up, then the CAN
+        logs are written."""
         now = self.clock.now
         stop_s = self.timer.deadline(step) - _SLACK_MARGIN_S
-        if now() < stop_s - _PREFETCH_S:
-            self.rig.prefetch_lane_frames()
+        if (step - 1) % self.rig.ahrs_every == 0 and now() < stop_s - _PREFETCH_S:
+            self.rig.prefetch_lane_frames()  # the AHRS frames of this cycle
         if self.can_logs is not None and self.can_logs.backlog >= _LOG_BACKLOG:
             self.can_logs.flush()
         if self.shadow is not None and not self.shadow.catch_up(step, lambda: now() < stop_s):
