@@ -116,12 +116,12 @@ class ZenohBus(BusABC):
         self._open = False
 
         self._session, self.role, where = self._open_session(endpoint, listen, connect)
+        self._congestion = _CONGESTION[congestion]
+        # Plain session puts, not a declared publisher: a publisher filters its writes on the
+        # subscribers it has heard of, and a bus that joins the channel is heard of a moment
+        # after it is ready, so its first frames would be lost. A put always goes to the hub.
         try:
-            self._publisher = self._session.declare_publisher(
-                self.key_expr,
-                congestion_control=_CONGESTION[congestion],
-                express=True,
-            )
+            self._key = self._session.declare_keyexpr(self.key_expr)
         except zenoh.ZError as error:
             close_session(self._session)
             raise LinkConfigurationError(
@@ -197,7 +197,7 @@ class ZenohBus(BusABC):
         except FrameError as error:
             raise CanOperationError(f"cannot send {msg!r}: {error}") from error
         try:
-            self._publisher.put(payload)
+            self._session.put(self._key, payload, congestion_control=self._congestion, express=True)
         except zenoh.ZError as error:
             raise CanOperationError(f"zenoh CAN channel {self.channel_name}: {error}") from error
 

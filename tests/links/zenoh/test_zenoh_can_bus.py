@@ -136,6 +136,23 @@ def test_channels_are_separate_buses(endpoint: str) -> None:
         assert a.recv(0.2) is None
 
 
+@pytest.mark.parametrize("attempt", range(8))
+def test_a_bus_that_joins_gets_the_next_frame_of_a_bus_already_there(
+    endpoint: str, attempt: int
+) -> None:
+    """Like a node plugged onto a wire: once its constructor returns, it hears every frame.
+    (A declared zenoh publisher drops frames until it has heard of the newcomer: a race, so
+    the test is repeated.)"""
+    with (
+        can.Bus(interface="zenoh", channel="hub", endpoint=endpoint),
+        can.Bus(interface="zenoh", channel="laneB", endpoint=endpoint) as sender,
+        can.Bus(interface="zenoh", channel="laneB", endpoint=endpoint) as newcomer,
+    ):
+        sender.send(can.Message(arbitration_id=attempt, is_extended_id=False))
+        got = newcomer.recv(RECV_S)
+        assert got is not None and got.arbitration_id == attempt
+
+
 def test_shutdown_twice_is_harmless_and_a_shut_bus_refuses_work(endpoint: str) -> None:
     bus = can.Bus(interface="zenoh", channel="s", endpoint=endpoint)
     bus.shutdown()
