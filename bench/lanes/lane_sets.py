@@ -75,7 +75,7 @@ class LaneSet(Protocol):
 
     def set_parameter(self, name: str, value: float) -> None: ...
 
-    def prefetch(self) -> None: ...
+    def prefetch(self, keep_going: Callable[[], bool]) -> None: ...
 
     def alive(self, lane: str) -> bool: ...
 
@@ -120,9 +120,10 @@ class InlineLaneSet:
         """The sensor-monitor reports of the lanes' latest outputs."""
         return {lane: out.report for lane, out in outputs.items() if out is not None}
 
-    def prefetch(self) -> None:
-        """Read the FCC-side buses into the lanes' queues now (see ``InlineFccLanes.read``)."""
-        self._lanes.read()
+    def prefetch(self, keep_going: Callable[[], bool]) -> None:
+        """Read the FCC-side buses into the lanes' queues now, while ``keep_going()`` (see
+        ``InlineFccLanes.read``)."""
+        self._lanes.read(keep_going)
 
     def set_parameter(self, name: str, value: float) -> None:
         """Set one SAS parameter in every lane's laws; ``FccConfigError`` if refused."""
@@ -178,7 +179,7 @@ class RemoteLaneSet:
         """Empty: what a lane outside the bench voted is not known here."""
         return {}
 
-    def prefetch(self) -> None:
+    def prefetch(self, keep_going: Callable[[], bool]) -> None:
         """Nothing: the lanes read their own buses."""
 
     def set_parameter(self, name: str, value: float) -> None:

@@ -112,13 +112,15 @@ class InlineFccLanes:
             queue.clear()
         return output
 
-    def read(self) -> None:
-        """Move every frame waiting on the FCC-side buses into the queues of the lanes that
-        listen to that bus (a lane feeds them to its receivers at its next step)."""
+    def read(self, keep_going: Callable[[], bool] | None = None) -> None:
+        """Move the frames waiting on the FCC-side buses into the queues of the lanes that
+        listen to that bus (a lane feeds them to its receivers at its next step): all of
+        them, or while ``keep_going()`` says so (checked before each frame; what is left
+        waits on the bus, in order, for the next read)."""
         for sensor_lane, bus in self._buses.items():
             listeners = self._listeners[sensor_lane]
             recv = bus.recv
-            while (message := recv(0.0)) is not None:
+            while (keep_going is None or keep_going()) and (message := recv(0.0)) is not None:
                 for queue in listeners:
                     queue.append(message)
 

@@ -226,11 +226,11 @@ class BenchRig:
         """The cycle of the FCC frame in which the commands are read and managed."""
         return self._manager_phase
 
-    def prefetch_lane_frames(self) -> None:
-        """Let the FCC side read the frames waiting on its buses now (in a cycle's slack)
-        rather than at the next lane step; nothing else changes."""
+    def prefetch_lane_frames(self, keep_going: Callable[[], bool]) -> None:
+        """Let the FCC side read the frames waiting on its buses now, while ``keep_going()``
+        (in a cycle's slack), rather than at the next lane step; nothing else changes."""
         assert self._fcc is not None
-        self._fcc.prefetch()
+        self._fcc.prefetch(keep_going)
 
     @property
     def sas_state(self) -> SasState:

@@ -34,7 +34,7 @@ from bench.runner.comparison import NoSasShadow
 from bench.runner.loop_timing import LoopTimer
 from bench.runner.progress import ProgressLine
 from bench.runner.rig import BenchRig
-from bench.runner.signals import SignalRow
+from bench.runner.signals import RowSnapshot, SignalRow
 from bench.runner.vehicle import VehicleLink
 from bench.runner.verdict import judge
 from bench.scenario.model import LaneHosting, RunMode, Scenario
@@ -227,8 +227,8 @@ _LOG_BACKLOG = 2000
 """Frames the CAN logs may hold back before they are written whatever the cycle."""
 _SLACK_MARGIN_S = 0.0002
 """Work done in a cycle's slack (shadow, logs) stops this long before the next deadline."""
-_PREFETCH_S = 0.00015
-"""Slack the FCC side's read of a frame's AHRS needs (about 30 frames) to be started."""
+_ROW_BACKLOG = 200
+"""Rows of ``signals.csv`` that may wait for slack before they are written whatever the cycle."""
 
 
 def quiet_cycle(period: int, fcc_every: int, manager_phase: int, record_every: int) -> int:
@@ -320,6 +320,7 @@ class _RunLoop:
         self.completed = 0
         self.fault_detection_s: dict[str, float] = {}
         self._monitor_tasks: deque[Callable[[MonitorPublisher], None]] = deque()
+        self._rows: deque[RowSnapshot] = deque()
 
     def run(self) -> None:
         """Every cycle of the run, each at its deadline (real time) or at once (lockstep)."""
@@ -338,9 +339,9 @@ class _RunLoop:
                 self._on_transient(record.to_dict())
             step = k + 1
             if step % self.record_every == 0:
-                if self.shadow is not None:
-                    self.shadow.catch_up(step)
-                self.recorder.append_row(self.row.values(rig, self.shadow))
+                self._rows.append(self.row.snapshot(rig, step))
+                if len(self._rows) >= _ROW_BACKLOG:
+                    self._write_rows()
             if self.vehicle is not None:
                 now = self.clock.now()
                 self.vehicle.poll(now)
@@ -360,22 +361,45 @@ class _RunLoop:
     def _use_slack(self, step: int) -> None:
         """Work that may wait, done until shortly before the next deadline (in lockstep the
         clock stands still, so all of it): in an AHRS cycle the FCC side reads the frames
-        just sent (else the next lane step does), the no-SAS shadow catches up, then the CAN
-        logs are written."""
+        just sent (else the next lane step does), then the rows of ``signals.csv`` are built
+        and written, the no-SAS shadow catches up, and the CAN logs are written."""
         now = self.clock.now
         stop_s = self.timer.deadline(step) - _SLACK_MARGIN_S
-        if (step - 1) % self.rig.ahrs_every == 0 and now() < stop_s - _PREFETCH_S:
-            self.rig.prefetch_lane_frames()  # the AHRS frames of this cycle
+
+        def keep_going() -> bool:
+            return now() < stop_s
+
+        if (step - 1) % self.rig.ahrs_every == 0:
+            self.rig.prefetch_lane_frames(keep_going)  # the AHRS frames of this cycle
         if self.can_logs is not None and self.can_logs.backlog >= _LOG_BACKLOG:
             self.can_logs.flush()
-        if self.shadow is not None and not self.shadow.catch_up(step, lambda: now() < stop_s):
+        if not self._write_rows(keep_going):
+            return
+        if self.shadow is not None and not self.shadow.catch_up(step, keep_going):
             return
         if self.can_logs is not None:
             self.can_logs.flush_until(now, stop_s)
 
+    def _write_rows(self, keep_going: Callable[[], bool] = lambda: True) -> bool:
+        """Build and write the waiting rows, oldest first, while ``keep_going()``; True when
+        none is left. The no-SAS shadow is stepped up to each row's step (never past the
+        oldest waiting row, so its state is the row's)."""
+        rows, shadow = self._rows, self.shadow
+        while rows:
+            snapshot = rows[0]
+            if shadow is not None and not shadow.catch_up(snapshot.step, keep_going):
+                return False
+            if not keep_going():
+                return False
+            nosas = None if shadow is None else shadow.state
+            self.recorder.append_row(self.row.values(snapshot, nosas))
+            rows.popleft()
+        return True
+
     def finish(self) -> None:
-        """Close the transient windows still open and the progress line; bring the no-SAS
-        shadow up to the last completed step."""
+        """Write the rows still waiting, close the transient windows still open and the
+        progress line; bring the no-SAS shadow up to the last completed step."""
+        self._write_rows()
         if self.shadow is not None:
             self.shadow.catch_up(self.completed)
         for record in self.rig.transient_meter.finish():

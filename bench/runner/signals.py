@@ -1,13 +1,18 @@
-"""One row of ``signals.csv``: plant truth, surfaces, lane values and votes (display units)."""
+"""One row of ``signals.csv``: plant truth, surfaces, lane values and votes (display units).
+
+A row is taken in two steps: :meth:`SignalRow.snapshot` keeps references to the rig's
+(immutable) values of the cycle, which is cheap enough for any real-time cycle, and
+:meth:`SignalRow.values` turns a snapshot into the floats of the row later, in slack time.
+"""
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 from bench.recording import REQUIRED_SIGNAL_COLUMNS, voted_columns
-from bench.runner.comparison import NoSasShadow
 from bench.runner.rig import BenchRig
-from plant.state import AircraftState
+from plant.state import AhrsSample, AircraftState, Surfaces
 
 VOTED_SIGNALS = (("q_dps", "q"), ("p_dps", "p"), ("r_dps", "r"))
 """Voted signals recorded per lane: column stem and ``AhrsSample`` field."""
@@ -42,6 +47,19 @@ def _truth(state: AircraftState) -> dict[str, float]:
     }
 
 
+@dataclass(frozen=True, slots=True)
+class RowSnapshot:
+    """What one row is made of, as the rig held it after plant step ``step``."""
+
+    step: int
+    state: AircraftState
+    demand: Surfaces
+    sas_engaged: bool
+    samples: tuple[AhrsSample | None, ...]
+    """The latest AHRS sample of each lane, in the row's lane order."""
+    votes: dict[str, float | None]
+
+
 class SignalRow:
     """Builds rows in a fixed column order for a rig's lanes."""
 
@@ -55,24 +73,38 @@ class SignalRow:
             columns.extend(f"{name}_nosas" for name in NOSAS_COLUMNS)
         self.columns = tuple(columns)
 
-    def values(self, rig: BenchRig, shadow: NoSasShadow | None) -> list[float]:
-        """The row for the rig's current state (NaN for a lane without a value)."""
+    def snapshot(self, rig: BenchRig, step: int) -> RowSnapshot:
+        """The rig's values for the row of plant step ``step`` (references, no formatting)."""
+        samples = rig.samples
+        return RowSnapshot(
+            step=step,
+            state=rig.state,
+            demand=rig.demand,
+            sas_engaged=rig.sas_state.value == "engaged",
+            samples=tuple(samples.get(lane) for lane in self.lanes),
+            votes=rig.voted_rates(),
+        )
+
+    def values(self, snapshot: RowSnapshot, nosas: AircraftState | None) -> list[float]:
+        """The row of ``snapshot``, with the no-SAS shadow's state at the same step (NaN for
+        a lane without a value)."""
         deg = math.degrees
-        named = _truth(rig.state)
-        named["t_s"] = rig.state.t_s
-        named["eta_cmd_deg"] = deg(rig.demand.eta_rad)
-        named["xi_cmd_deg"] = deg(rig.demand.xi_rad)
-        named["zeta_cmd_deg"] = deg(rig.demand.zeta_rad)
-        named["sas_engaged"] = 1.0 if rig.sas_state.value == "engaged" else 0.0
-        votes = rig.voted_rates()
+        state = snapshot.state
+        named = _truth(state)
+        named["t_s"] = state.t_s
+        demand = snapshot.demand
+        named["eta_cmd_deg"] = deg(demand.eta_rad)
+        named["xi_cmd_deg"] = deg(demand.xi_rad)
+        named["zeta_cmd_deg"] = deg(demand.zeta_rad)
+        named["sas_engaged"] = 1.0 if snapshot.sas_engaged else 0.0
+        votes = snapshot.votes
         for stem, field in VOTED_SIGNALS:
-            for lane in self.lanes:
-                sample = rig.samples.get(lane)
+            for lane, sample in zip(self.lanes, snapshot.samples, strict=True):
                 named[f"{stem}_{lane}"] = _NAN if sample is None else deg(getattr(sample, field))
             voted = votes.get(field)
             named[f"{stem}_voted"] = _NAN if voted is None else deg(voted)
-        if shadow is not None:
-            for name, value in _truth(shadow.state).items():
+        if self.with_nosas and nosas is not None:
+            for name, value in _truth(nosas).items():
                 if name in NOSAS_COLUMNS:
                     named[f"{name}_nosas"] = value
         return [named.get(column, _NAN) for column in self.columns]

@@ -43,12 +43,13 @@ FRAME: Final = struct.Struct(">BBBBf")
 
 
 class CanFrame(can.Message):
-    """A ``can.Message`` whose deep copy is one direct construction.
+    """A ``can.Message`` whose deep copy is a plain field-by-field copy.
 
     python-can's ``virtual`` bus deep-copies every frame once per receiving bus; the generic
-    ``Message.__deepcopy__`` copies the data ``bytearray`` through ``copy``'s reduce protocol,
-    which costs more than building the frame. The copy is an ordinary, independent
-    ``can.Message`` with equal fields.
+    ``Message.__deepcopy__`` copies the data ``bytearray`` through ``copy``'s reduce protocol
+    and builds the copy through ``Message.__init__``, which checks again what was checked when
+    this frame was built. The copy is an ordinary, independent ``can.Message`` with equal
+    fields.
     """
 
     __slots__ = ()
@@ -57,20 +58,20 @@ class CanFrame(can.Message):
         channel = self.channel
         if not (channel is None or isinstance(channel, str | int)):
             channel = deepcopy(channel, memo)
-        return can.Message(
-            timestamp=self.timestamp,
-            arbitration_id=self.arbitration_id,
-            is_extended_id=self.is_extended_id,
-            is_remote_frame=self.is_remote_frame,
-            is_error_frame=self.is_error_frame,
-            channel=channel,
-            dlc=self.dlc,
-            data=bytearray(self.data),
-            is_fd=self.is_fd,
-            is_rx=self.is_rx,
-            bitrate_switch=self.bitrate_switch,
-            error_state_indicator=self.error_state_indicator,
-        )
+        copy = can.Message.__new__(can.Message)
+        copy.timestamp = self.timestamp
+        copy.arbitration_id = self.arbitration_id
+        copy.is_extended_id = self.is_extended_id
+        copy.is_remote_frame = self.is_remote_frame
+        copy.is_error_frame = self.is_error_frame
+        copy.channel = channel
+        copy.dlc = self.dlc
+        copy.data = bytearray(self.data)
+        copy.is_fd = self.is_fd
+        copy.is_rx = self.is_rx
+        copy.bitrate_switch = self.bitrate_switch
+        copy.error_state_indicator = self.error_state_indicator
+        return copy
 
 
 class _GroupEncoder:

@@ -136,6 +136,9 @@ def test_interrupted_run_leaves_a_complete_folder(
     width = len(lines[0].split(","))
     assert len(lines) > 10
     assert all(len(line.split(",")) == width for line in lines)
+    # rows wait for slack time before they are written: none may be lost at the interrupt
+    last_row_t_s = float(lines[-1].split(",")[0])
+    assert summary["sim_time_s"] - 0.01 - 1e-9 <= last_row_t_s <= summary["sim_time_s"] + 1e-9
     for line in (out / "events.jsonl").read_text().splitlines():
         json.loads(line)
     frames = list(can.LogReader(out / "can-A.log"))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import math
 import random
 
@@ -10,7 +11,7 @@ import pytest
 from can_values import angle_error, at, random_command, random_pilot, random_sample, random_surfaces
 
 from links.can.bus import BusConfig, LaneBuses, lane_bus_configs
-from links.can.canaerospace import LaneEncoder
+from links.can.canaerospace import CanFrame, LaneEncoder
 from links.can.idmap import IdMap
 from links.can.integrity import LaneReceiver
 from links.can.latency import LatencyTracker
@@ -181,3 +182,36 @@ def test_gap_is_counted_with_its_size_and_resynchronises(id_map: IdMap) -> None:
     assert receiver.counters()["code_gap"] == 10
     assert receiver.lost_frames == 30
     assert delivered == [0, 1, 1, 6, 7]
+
+
+def test_a_frame_copy_is_an_independent_message_with_every_field() -> None:
+    frame = CanFrame(
+        timestamp=12.5,
+        arbitration_id=303,
+        is_extended_id=False,
+        dlc=8,
+        data=bytes(range(8)),
+        channel="hilbench-A",
+        is_rx=True,
+    )
+    copied = copy.deepcopy(frame)
+    assert type(copied) is can.Message
+    # every field python-can's Message has, so a field added upstream is noticed here
+    for name in can.Message.__slots__:
+        if name != "__weakref__":
+            assert getattr(copied, name) == getattr(frame, name), name
+    copied.data[0] = 0xFF
+    assert frame.data[0] == 0
+    assert copied.timestamp == frame.timestamp
+
+
+def test_copied_frames_cross_the_virtual_bus_unchanged(id_map: IdMap, channel_prefix: str) -> None:
+    encoder = LaneEncoder(id_map, "A")
+    frames = encoder.encode_ahrs(random_sample(random.Random(5), "A", 7), timestamp=1.0)
+    with _pair(channel_prefix) as buses:
+        _send(buses.bus("tx"), frames)
+        received = [buses.bus("rx").recv(1.0) for _ in frames]
+    for sent, got in zip(frames, received, strict=True):
+        assert got is not None and got is not sent
+        assert got.equals(sent, timestamp_delta=None, check_channel=False)
+        assert got.is_rx
