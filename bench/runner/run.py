@@ -223,12 +223,24 @@ def _open_can_logs(
     return logs
 
 
-_LOG_BACKLOG = 2000
-"""Frames the CAN logs may hold back before they are written whatever the cycle."""
 _SLACK_MARGIN_S = 0.0002
-"""Work done in a cycle's slack (shadow, logs) stops this long before the next deadline."""
-_ROW_BACKLOG = 200
-"""Rows of ``signals.csv`` that may wait for slack before they are written whatever the cycle."""
+"""Work done in a cycle's slack (messages, rows, shadow, logs) stops this long before the next
+deadline."""
+_LOG_BACKLOG = 2000
+_LOG_FORCED = 16
+"""Beyond ``_LOG_BACKLOG`` frames waiting for the CAN logs, each cycle writes ``_LOG_FORCED``
+of them whatever its slack (about twice what a cycle adds): the backlog shrinks again without
+one cycle paying for all of it."""
+_ROW_BACKLOG = 100
+"""Beyond this many rows of ``signals.csv`` waiting, each cycle writes one whatever its slack."""
+_SIDE_BACKLOG = 50
+"""Beyond this many telemetry and monitor messages waiting, each cycle sends one whatever its
+slack."""
+
+
+def _always() -> bool:
+    """A ``keep_going`` that never stops the work (lockstep, the end of a run)."""
+    return True
 
 
 def quiet_cycle(period: int, fcc_every: int, manager_phase: int, record_every: int) -> int:
@@ -245,8 +257,8 @@ class _CanLogs:
 
     The frames sent and received are held and written in the slack at the end of each cycle,
     up to a margin before the next deadline (in lockstep the clock stands still, so all of
-    them), and all at once when ``_LOG_BACKLOG`` are waiting and at the end: the files are
-    the same, the cycles do not pay for them.
+    them), a few per cycle whatever the slack once ``_LOG_BACKLOG`` are waiting, and all of
+    them at the end: the files are the same, the cycles do not pay for them.
     """
 
     def __init__(self, writers: dict[str, list[can.Listener]]) -> None:
@@ -267,16 +279,18 @@ class _CanLogs:
 
     def flush(self) -> None:
         """Write every held frame, in order."""
-        self.flush_until(lambda: 0.0, math.inf)
+        self.write()
 
-    def flush_until(self, now: Callable[[], float], stop_s: float) -> None:
-        """Write held frames in order until ``now()`` reaches ``stop_s`` or none are left."""
+    def write(self, keep_going: Callable[[], bool] = _always, limit: int | None = None) -> None:
+        """Write held frames in order while ``keep_going()``, at most ``limit`` of them."""
         writes = self._writes
         pending = self._pending
-        while pending and now() < stop_s:
+        done = 0
+        while pending and done != limit and keep_going():
             lane, frame = pending.popleft()
             for write in writes[lane]:
                 write(frame)
+            done += 1
 
 
 class _RunLoop:
@@ -319,7 +333,7 @@ class _RunLoop:
         self.transients: list[dict[str, Any]] = []
         self.completed = 0
         self.fault_detection_s: dict[str, float] = {}
-        self._monitor_tasks: deque[Callable[[MonitorPublisher], None]] = deque()
+        self._side_tasks: deque[Callable[[], None]] = deque()
         self._rows: deque[RowSnapshot] = deque()
 
     def run(self) -> None:
@@ -346,12 +360,11 @@ class _RunLoop:
                 now = self.clock.now()
                 self.vehicle.poll(now)
                 if k % self.telemetry_every == self.telemetry_cycle:
-                    self.vehicle.publish(now)
-            if self.monitor is not None:
-                if step % self.monitor_every == 0:
-                    self._queue_monitor()
-                if self._monitor_tasks:
-                    self._monitor_tasks.popleft()(self.monitor)
+                    self._side_tasks.extend(self.vehicle.due_sends(now))
+            if self.monitor is not None and step % self.monitor_every == 0:
+                self._queue_monitor(self.monitor)
+            if len(self._side_tasks) >= _SIDE_BACKLOG:
+                self._run_side_tasks()
             if self.progress is not None:
                 self.progress.update(result.state.t_s, rig)
             self._use_slack(step)
@@ -361,8 +374,9 @@ class _RunLoop:
     def _use_slack(self, step: int) -> None:
         """Work that may wait, done until shortly before the next deadline (in lockstep the
         clock stands still, so all of it): in an AHRS cycle the FCC side reads the frames
-        just sent (else the next lane step does), then the rows of ``signals.csv`` are built
-        and written, the no-SAS shadow catches up, and the CAN logs are written."""
+        just sent (else the next lane step does), then the waiting telemetry and monitor
+        messages go out, the rows of ``signals.csv`` are built and written, the no-SAS shadow
+        catches up, and the CAN logs are written."""
         now = self.clock.now
         stop_s = self.timer.deadline(step) - _SLACK_MARGIN_S
 
@@ -371,21 +385,51 @@ class _RunLoop:
 
         if (step - 1) % self.rig.ahrs_every == 0:
             self.rig.prefetch_lane_frames(keep_going)  # the AHRS frames of this cycle
-        if self.can_logs is not None and self.can_logs.backlog >= _LOG_BACKLOG:
-            self.can_logs.flush()
+        self._force_progress()
+        if not self._run_side_tasks(keep_going):
+            return
         if not self._write_rows(keep_going):
             return
         if self.shadow is not None and not self.shadow.catch_up(step, keep_going):
             return
         if self.can_logs is not None:
-            self.can_logs.flush_until(now, stop_s)
+            self.can_logs.write(keep_going)
 
-    def _write_rows(self, keep_going: Callable[[], bool] = lambda: True) -> bool:
-        """Build and write the waiting rows, oldest first, while ``keep_going()``; True when
-        none is left. The no-SAS shadow is stepped up to each row's step (never past the
-        oldest waiting row, so its state is the row's)."""
+    def _force_progress(self) -> None:
+        """A little of each backlog that has grown too long (a stretch of cycles without
+        slack), whatever this cycle's slack: backlogs stay bounded, no cycle stalls."""
+        if self.can_logs is not None and self.can_logs.backlog >= _LOG_BACKLOG:
+            self.can_logs.write(limit=_LOG_FORCED)
+        if len(self._side_tasks) >= _SIDE_BACKLOG:
+            self._run_side_tasks(limit=1)
+        if len(self._rows) >= _ROW_BACKLOG:
+            self._write_rows(limit=1)
+
+    def _run_side_tasks(
+        self, keep_going: Callable[[], bool] = _always, limit: int | None = None
+    ) -> bool:
+        """Send the waiting telemetry and monitor messages, in order, while ``keep_going()``
+        and at most ``limit`` of them; True when none is left."""
+        tasks = self._side_tasks
+        done = 0
+        while tasks:
+            if not keep_going() or done == limit:
+                return False
+            tasks.popleft()()
+            done += 1
+        return True
+
+    def _write_rows(
+        self, keep_going: Callable[[], bool] = _always, limit: int | None = None
+    ) -> bool:
+        """Build and write the waiting rows, oldest first, while ``keep_going()`` and at most
+        ``limit`` of them; True when none is left. The no-SAS shadow is stepped up to each
+        row's step (never past the oldest waiting row, so its state is the row's)."""
         rows, shadow = self._rows, self.shadow
+        done = 0
         while rows:
+            if done == limit:
+                return False
             snapshot = rows[0]
             if shadow is not None and not shadow.catch_up(snapshot.step, keep_going):
                 return False
@@ -394,11 +438,13 @@ class _RunLoop:
             nosas = None if shadow is None else shadow.state
             self.recorder.append_row(self.row.values(snapshot, nosas))
             rows.popleft()
+            done += 1
         return True
 
     def finish(self) -> None:
         """Write the rows still waiting, close the transient windows still open and the
         progress line; bring the no-SAS shadow up to the last completed step."""
+        self._run_side_tasks()
         self._write_rows()
         if self.shadow is not None:
             self.shadow.catch_up(self.completed)
@@ -428,27 +474,27 @@ class _RunLoop:
                 self.monitor.event(record)
             if self.vehicle is not None:
                 text = f"{event.kind.value} {event.lane} {event.signal}: {event.reason}".strip()
-                self.vehicle.event(text, warning=event.kind.value != "sas_engaged")
+                warning = event.kind.value != "sas_engaged"
+                self._side_tasks.append(partial(self.vehicle.event, text, warning))
 
     def _on_transient(self, record: dict[str, Any]) -> None:
         self.transients.append(record)
         if self.monitor is not None:
             self.monitor.transient(record)
 
-    def _queue_monitor(self) -> None:
-        """Queue this monitor tick's messages; ``run`` sends one per plant cycle.
+    def _queue_monitor(self, monitor: MonitorPublisher) -> None:
+        """Queue this monitor tick's messages, to be sent in the cycles' slack.
 
-        Spreading them keeps each real-time cycle short (a tick's dozen JSON messages and
-        percentiles cost about a millisecond together); every message is built from the
-        rig as it is when it is sent, within a few cycles of the tick.
+        A tick's dozen JSON messages and percentiles cost about a millisecond together, more
+        than a real-time cycle has to spare; each is built from the rig as it is when it is
+        sent, within a few cycles of the tick.
         """
-        rig = self.rig
-        tasks = self._monitor_tasks
-        tasks.append(self._send_timing)
-        tasks.extend(partial(self._send_latency, lane) for lane in rig.lanes)
-        tasks.append(self._send_votes)
-        tasks.append(self._send_lanes)
-        tasks.append(self._send_state)
+        tasks = self._side_tasks
+        tasks.append(partial(self._send_timing, monitor))
+        tasks.extend(partial(self._send_latency, lane, monitor) for lane in self.rig.lanes)
+        tasks.append(partial(self._send_votes, monitor))
+        tasks.append(partial(self._send_lanes, monitor))
+        tasks.append(partial(self._send_state, monitor))
 
     def _send_timing(self, monitor: MonitorPublisher) -> None:
         stats = self.timer.stats(last=_MONITOR_TIMING_WINDOW)

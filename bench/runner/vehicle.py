@@ -8,6 +8,8 @@ old one on the vehicle too; an external FCC refuses them all).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 
 from bench.errors import FccConfigError
@@ -45,7 +47,7 @@ _SEVERITY_INFO = 6
 
 
 class VehicleLink:
-    """Vehicle telemetry of one run, driven from the run loop (``poll`` and ``publish``)."""
+    """Vehicle telemetry of one run, driven from the run loop (``poll`` and ``due_sends``)."""
 
     def __init__(self, rig: BenchRig, url: str, tlog_path: Path | None) -> None:
         self._rig = rig
@@ -73,8 +75,12 @@ class VehicleLink:
                 self.parameters.set(change.name, change.old)
                 self.telemetry.statustext(_SEVERITY_WARNING, f"param refused: {error}")
 
-    def publish(self, now_s: float) -> None:
-        """Send the telemetry that is due."""
+    def due_sends(self, now_s: float) -> list[Callable[[], None]]:
+        """The telemetry due at ``now_s``, one call per message, each built from the rig as
+        it is now; the run loop makes the calls when a cycle has time to spare."""
+        names = self.telemetry.due(now_s)
+        if not names:
+            return []
         rig = self._rig
         health = rig.manager.lanes.health
         snapshot = VehicleSnapshot(
@@ -85,7 +91,8 @@ class VehicleLink:
             lanes=tuple(LaneStatus(lane, health[lane].value == "healthy") for lane in rig.lanes),
             airspeed_m_s=rig.aircraft.trim.U0_m_s + rig.state.u,
         )
-        self.telemetry.publish(snapshot, now_s)
+        send = self.telemetry.send_named
+        return [partial(send, name, snapshot) for name in names]
 
     def event(self, text: str, warning: bool) -> None:
         """Announce one bench event as STATUSTEXT."""

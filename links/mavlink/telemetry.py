@@ -119,11 +119,21 @@ class VehicleTelemetry:
 
     def publish(self, snapshot: VehicleSnapshot, now_s: float) -> int:
         """Send the messages due at ``now_s``; returns how many were sent."""
-        self._now_s = now_s
-        due = self.scheduler.due(now_s)
+        due = self.due(now_s)
         for name in due:
-            self.link.send(encode(name, snapshot, self.config.servo_map))
+            self.send_named(name, snapshot)
         return len(due)
+
+    def due(self, now_s: float) -> list[str]:
+        """Names of the messages the schedule has due at ``now_s`` (each is due again one of
+        its periods later): send each with :meth:`send_named`, now or a little later."""
+        self._now_s = now_s
+        return self.scheduler.due(now_s)
+
+    def send_named(self, name: str, snapshot: VehicleSnapshot) -> None:
+        """Encode telemetry message ``name`` (as :meth:`due` gives it) from ``snapshot`` and
+        send it."""
+        self.link.send(encode(name, snapshot, self.config.servo_map))
 
     def statustext(self, severity: int, text: str) -> None:
         """Send an event now as STATUSTEXT (chunked beyond 50 characters).
