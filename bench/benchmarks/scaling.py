@@ -2,8 +2,10 @@
 
 Plant-rate sweep (triplex): AHRS and FCC at 125 Hz, telemetry 25, record 50 and monitor
 5 Hz for every plant rate, as they must divide it (250 to 2000 Hz), so only the plant rate
-changes. Lane sweep (1 kHz plant, shipped rates): simplex, duplex, triplex. A straight line
-``cost = a + b * rate`` is fitted; R^2 says how linear it is.
+changes. Lane sweep (1 kHz plant, shipped rates): simplex, duplex, triplex. Each repeat runs
+every variant of a sweep in turn (so a noisy stretch of the machine hits them alike) and each
+cost is the median over the repeats. A straight line ``cost = a + b * rate`` is fitted; R^2
+says how linear it is.
 """
 
 from __future__ import annotations
@@ -25,13 +27,15 @@ ARCHITECTURES = (("simplex", 1), ("duplex", 2), ("triplex", 3))
 LINEAR_R2 = 0.95
 
 
-def _cost(path: Path, profile: BenchProfile) -> float:
-    """Median wall seconds per simulated second of the scenario at ``path``."""
-    costs = []
+def _costs(paths: list[Path], profile: BenchProfile) -> list[float]:
+    """Median CPU seconds per simulated second of each scenario (the bench process's own
+    cost: time the machine gives to others is not in it), the repeats interleaved."""
+    runs: list[list[float]] = [[] for _ in paths]
     for _ in range(profile.repeats):
-        summary = run_rig(path, RunMode.LOCKSTEP, profile.scaling_s)
-        costs.append(float(summary["wall_time_s"]) / float(summary["sim_time_s"]))
-    return finite(statistics.median(costs))
+        for path, costs in zip(paths, runs, strict=True):
+            summary = run_rig(path, RunMode.LOCKSTEP, profile.scaling_s)
+            costs.append(float(summary["cpu_time_s"]) / float(summary["sim_time_s"]))
+    return [finite(statistics.median(costs)) for costs in runs]
 
 
 def _fit(xs: list[float], ys: list[float]) -> tuple[float, float, float]:
@@ -48,29 +52,31 @@ def measure(profile: BenchProfile) -> list[BenchRow]:
     rows: list[BenchRow] = []
     with tempfile.TemporaryDirectory(prefix="hilbench-scaling-") as tmp:
         folder = Path(tmp)
-        rate_costs = []
-        for rate in PLANT_RATES:
-            path = variant_scenario(
-                folder, f"scale_rate_{rate}", rates={"plant_hz": rate, **SWEEP_RATES}
-            )
-            rate_costs.append(_cost(path, profile))
+        rate_paths = [
+            variant_scenario(folder, f"scale_rate_{rate}", rates={"plant_hz": rate, **SWEEP_RATES})
+            for rate in PLANT_RATES
+        ]
+        rate_costs = _costs(rate_paths, profile)
+        for rate, cost in zip(PLANT_RATES, rate_costs, strict=True):
             rows.append(
                 BenchRow(
                     f"scaling: plant {rate} Hz, triplex",
-                    "wall s / sim s",
-                    rate_costs[-1],
+                    "CPU s / sim s",
+                    cost,
                     note="AHRS/FCC 125 Hz",
                 )
             )
-        lane_costs = []
-        for architecture, lanes in ARCHITECTURES:
-            path = variant_scenario(folder, f"scale_{architecture}", architecture=architecture)
-            lane_costs.append(_cost(path, profile))
+        lane_paths = [
+            variant_scenario(folder, f"scale_{architecture}", architecture=architecture)
+            for architecture, _ in ARCHITECTURES
+        ]
+        lane_costs = _costs(lane_paths, profile)
+        for (architecture, lanes), cost in zip(ARCHITECTURES, lane_costs, strict=True):
             rows.append(
                 BenchRow(
                     f"scaling: {lanes} lane(s) ({architecture}), 1 kHz",
-                    "wall s / sim s",
-                    lane_costs[-1],
+                    "CPU s / sim s",
+                    cost,
                     note="AHRS/FCC 200 Hz",
                 )
             )

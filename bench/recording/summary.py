@@ -14,6 +14,7 @@ Schema (keys beyond these are kept as they are)::
                     within_limits}]
     criteria      [{name, value, limit, passed}]
   optional:
+    cpu_time_s    float                     CPU time of the bench process over the loop
     latency_hist  {LINK: {"bin_edges_us": [e0..eN], "counts": [c1..cN]}}   (stats.histogram())
     comparison    {"label": str, "metrics": {name: number},
                    "series": {"t_s": [...], "<column>": [...]}}   e.g. the run without SAS;

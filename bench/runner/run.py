@@ -176,16 +176,17 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
             can_logs,
         )
         verdict_override: str | None = None
-        wall_start = time.monotonic()
+        wall_start, cpu_start = time.monotonic(), time.process_time()
         try:
             loop.run()
         except (KeyboardInterrupt, _TerminatedError):
             verdict_override = "interrupted"
         finally:
             wall_time = time.monotonic() - wall_start
+            cpu_time = time.process_time() - cpu_start
             loop.finish()
             rig.stop_lanes()  # lane processes exit before the summary records their codes
-            summary = _summary(scenario, mode, seed, loop, rig, wall_time, shadow)
+            summary = _summary(scenario, mode, seed, loop, rig, (wall_time, cpu_time), shadow)
             if verdict_override is not None:
                 summary["verdict"] = verdict_override
             recorder.write_summary(summary)
@@ -566,9 +567,10 @@ def _summary(
     seed: int,
     loop: _RunLoop,
     rig: BenchRig,
-    wall_time_s: float,
+    times_s: tuple[float, float],
     shadow: NoSasShadow | None,
 ) -> dict[str, Any]:
+    wall_time_s, cpu_time_s = times_s
     stats = loop.timer.stats()
     latency: dict[str, Any] = {}
     histograms: dict[str, Any] = {}
@@ -589,6 +591,7 @@ def _summary(
         "seed": seed,
         "sim_time_s": sim_time,
         "wall_time_s": wall_time_s,
+        "cpu_time_s": cpu_time_s,
         "realtime_ratio": sim_time / wall_time_s if wall_time_s > 0 else None,
         "timing": stats.to_dict(),
         "latency_us": latency,

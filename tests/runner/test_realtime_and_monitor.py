@@ -50,6 +50,8 @@ def test_realtime_run_tracks_the_wall_clock(tmp_path: Path, free_port: Callable[
     assert summary["mode"] == "realtime"
     assert summary["sim_time_s"] == pytest.approx(3.0, abs=1e-9)
     assert abs(summary["wall_time_s"] - summary["sim_time_s"]) / summary["sim_time_s"] < 0.01
+    # the loop spins the last 0.5 ms before each 1 ms deadline: at least that much CPU
+    assert 0.4 * summary["wall_time_s"] < summary["cpu_time_s"] < 4.0 * summary["wall_time_s"]
     lateness = summary["timing"]["lateness_us"]
     assert 0.0 <= lateness["p50"] <= lateness["p99"] <= lateness["max"]
     assert lateness["max"] > 0.0  # a real clock is never exactly on time
