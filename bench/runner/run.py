@@ -21,7 +21,6 @@ from pathlib import Path
 from types import FrameType
 from typing import Any
 
-import can
 import numpy as np
 
 from bench.clock import Clock, SimClock, WallClock
@@ -30,6 +29,7 @@ from bench.fcc.config import load_fcc_config
 from bench.fcc.events import FccEvent
 from bench.paths import configs_dir
 from bench.recording import PercentileStats, RunFolder, RunRecorder, histogram
+from bench.runner.can_logs import DeferredCanLogs, open_lane_logs
 from bench.runner.comparison import NoSasShadow
 from bench.runner.loop_timing import LoopTimer
 from bench.runner.progress import ProgressLine
@@ -39,7 +39,6 @@ from bench.runner.vehicle import VehicleLink
 from bench.runner.verdict import judge
 from bench.scenario.model import LaneHosting, RunMode, Scenario
 from links.can.idmap import load_id_map
-from links.can.logs import log_writer
 from links.zenoh.monitor import MonitorPublisher
 from plant.aircraft import load_aircraft
 
@@ -128,8 +127,8 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
         scenario.name, base_dir=options.base_dir, out=options.out, overwrite=options.overwrite
     )
     with ExitStack() as stack, _sigterm_raises():
-        can_logs = _CanLogs(
-            _open_can_logs(
+        can_logs = DeferredCanLogs(
+            open_lane_logs(
                 stack, folder, fcc_config.redundancy.architecture.lanes, scenario.can.log_formats
             )
         )
@@ -210,20 +209,6 @@ def _lane_hosting(scenario: Scenario, mode: RunMode) -> LaneHosting:
     return scenario.lanes if mode is RunMode.REALTIME else LaneHosting.INLINE
 
 
-def _open_can_logs(
-    stack: ExitStack, folder: RunFolder, lanes: tuple[str, ...], formats: tuple[str, ...]
-) -> dict[str, list[can.Listener]]:
-    """One python-can log writer per lane bus and format (candump ``.log``, ``.asc``, ...)."""
-    logs: dict[str, list[can.Listener]] = {}
-    for lane in lanes:
-        logs[lane] = []
-        for fmt in formats:
-            writer = log_writer(folder.can_log_path(lane, fmt))
-            stack.callback(writer.stop)
-            logs[lane].append(writer)
-    return logs
-
-
 _SLACK_MARGIN_S = 0.0002
 """Work done in a cycle's slack (messages, rows, shadow, logs) stops this long before the next
 deadline."""
@@ -253,47 +238,6 @@ def quiet_cycle(period: int, fcc_every: int, manager_phase: int, record_every: i
     return period - 1
 
 
-class _CanLogs:
-    """The lane buses' log writers, fed after the fact.
-
-    The frames sent and received are held and written in the slack at the end of each cycle,
-    up to a margin before the next deadline (in lockstep the clock stands still, so all of
-    them), a few per cycle whatever the slack once ``_LOG_BACKLOG`` are waiting, and all of
-    them at the end: the files are the same, the cycles do not pay for them.
-    """
-
-    def __init__(self, writers: dict[str, list[can.Listener]]) -> None:
-        self._writes = {
-            lane: tuple(writer.on_message_received for writer in lane_writers)
-            for lane, lane_writers in writers.items()
-        }
-        self._pending: deque[tuple[str, can.Message]] = deque()
-
-    @property
-    def backlog(self) -> int:
-        """Frames waiting to be written."""
-        return len(self._pending)
-
-    def sink(self, lane: str, frame: can.Message) -> None:
-        """Hold one frame sent or received on ``lane``'s bus for its logs."""
-        self._pending.append((lane, frame))
-
-    def flush(self) -> None:
-        """Write every held frame, in order."""
-        self.write()
-
-    def write(self, keep_going: Callable[[], bool] = _always, limit: int | None = None) -> None:
-        """Write held frames in order while ``keep_going()``, at most ``limit`` of them."""
-        writes = self._writes
-        pending = self._pending
-        done = 0
-        while pending and done != limit and keep_going():
-            lane, frame = pending.popleft()
-            for write in writes[lane]:
-                write(frame)
-            done += 1
-
-
 class _RunLoop:
     """The cycle loop and its per-rate side tasks (record, monitor, telemetry, progress)."""
 
@@ -309,7 +253,7 @@ class _RunLoop:
         monitor: MonitorPublisher | None,
         shadow: NoSasShadow | None,
         progress: ProgressLine | None,
-        can_logs: _CanLogs | None = None,
+        can_logs: DeferredCanLogs | None = None,
     ) -> None:
         rates = rig.scenario.rates
         self.rig = rig
