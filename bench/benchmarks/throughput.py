@@ -125,8 +125,21 @@ def measure(profile: BenchProfile) -> list[BenchRow]:
             "real time",
             note=(
                 f"fastest raw loop / {per_sim_s:.0f} frames per sim s (3 lanes x 200 Hz x 10 "
-                f"AHRS frames, commands): the {SPEED_TARGET:g}x target needs "
-                f"{SPEED_TARGET / bound:.1f}x the bus python-can's virtual interface is"
+                f"AHRS frames, commands): {_bound_note(bound)}"
             ),
         ),
     ]
+
+
+def _bound_note(bound: float) -> str:
+    """What the bus's own speed leaves of the speed target."""
+    if bound <= SPEED_TARGET:
+        return (
+            f"the {SPEED_TARGET:g}x target needs {SPEED_TARGET / bound:.1f}x the bus "
+            "python-can's virtual interface is"
+        )
+    left_ms = (1.0 / SPEED_TARGET - 1.0 / bound) * 1e3
+    return (
+        f"at {SPEED_TARGET:g}x the bus leaves {left_ms:.1f} ms per sim s for all the rest "
+        "(plants, AHRS, lanes, logs)"
+    )
