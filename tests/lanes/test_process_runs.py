@@ -76,7 +76,8 @@ def test_sigstop_is_detected_and_the_lane_stays_failed_after_sigcont(
     summary = outcome.summary
     # after the hang (the power-up suspects of the first frames are not the fault's)
     kinds = [(e["kind"], e["lane"]) for e in summary["events"] if e["t_s"] >= 2.0]
-    assert ("lane_failed", "B") in kinds
+    context = {key: summary[key] for key in ("sim_time_s", "events", "lanes", "timing")}
+    assert ("lane_failed", "B") in kinds, context
     assert ("lane_reinstated", "B") not in kinds
     assert 0.0 < summary["detection_time_s"]["B"] <= 0.5  # 0.1 s stale + 5 frames, loaded box
     lanes = summary["lanes"]
