@@ -65,7 +65,8 @@ def measure(profile: BenchProfile) -> tuple[list[BenchRow], list[dict[str, Any]]
                 "bare loop",
                 f"<= {P99_TARGET:g} x bare" if is_p99 else "",
                 bench_value <= P99_TARGET * base_value if is_p99 else None,
-                f"rig overruns: {statistics.median(overruns):.0f} of {cycles} cycles"
+                f"medians of {len(overruns)} rig / bare pair(s); rig overruns: "
+                f"{statistics.median(overruns):.0f} of {cycles} cycles"
                 if is_p99
                 else "",
             )

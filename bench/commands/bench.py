@@ -22,15 +22,32 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="comma-separated sections to run, from: "
         "throughput, lateness, latency, codecs, memory, scaling (default: all)",
     )
+    parser.add_argument(
+        "--realtime-repeats",
+        type=int,
+        metavar="N",
+        help="pairs of real-time runs (rig, bare loop, alternating) the lateness medians are "
+        "taken over (default: 2, --quick 1); more make them steadier on a noisy machine",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
     """Measure the rows, print the table (and machine), optionally write JSON; exit 0 (2 on a
-    bad ``--only``)."""
+    bad ``--only`` or ``--realtime-repeats``)."""
+    from dataclasses import replace
+
     from bench.benchmarks import FULL, QUICK, machine_info, render_table, run_suite
     from bench.benchmarks.suite import SECTIONS
 
     profile = QUICK if args.quick else FULL
+    if args.realtime_repeats is not None:
+        if args.realtime_repeats < 1:
+            print(
+                f"hilbench bench: --realtime-repeats {args.realtime_repeats}: need at least 1",
+                file=sys.stderr,
+            )
+            return 2
+        profile = replace(profile, realtime_repeats=args.realtime_repeats)
     only = SECTIONS if args.only is None else [p.strip() for p in args.only.split(",") if p.strip()]
     unknown = sorted(set(only) - set(SECTIONS))
     if unknown or not only:
@@ -45,6 +62,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json is not None:
         document = {
             "profile": profile.name,
+            "realtime_repeats": profile.realtime_repeats,
             "machine": machine,
             "rows": [row.to_dict() for row in rows],
         }

@@ -65,3 +65,18 @@ def test_bench_only_runs_the_sections_asked_for(tmp_path: Path) -> None:
 def test_bench_only_names_the_sections_on_a_typo(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["bench", "--quick", "--only", "codecs,latncy"]) == 2
     assert "throughput, lateness, latency, codecs, memory, scaling" in capsys.readouterr().err
+
+
+def test_more_realtime_repeats_take_the_lateness_over_more_pairs(tmp_path: Path) -> None:
+    out = tmp_path / "lateness.json"
+    argv = ["bench", "--quick", "--only", "lateness", "--realtime-repeats", "2"]
+    assert main([*argv, "--json", str(out)]) == 0
+    document = json.loads(out.read_text(encoding="utf-8"))
+    assert document["realtime_repeats"] == 2
+    p99 = next(row for row in document["rows"] if row["name"].startswith("real-time lateness p99"))
+    assert p99["note"].startswith("medians of 2 rig / bare pair(s)"), p99
+
+
+def test_zero_realtime_repeats_is_refused(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["bench", "--quick", "--realtime-repeats", "0"]) == 2
+    assert "--realtime-repeats 0: need at least 1" in capsys.readouterr().err
