@@ -40,7 +40,12 @@ class Judgement:
 
 
 def _criterion(
-    name: str, value: float | None, limit: float, upper: bool, why_none: str = ""
+    name: str,
+    value: float | None,
+    limit: float,
+    upper: bool,
+    why_none: str = "",
+    why_failed: str = "",
 ) -> dict[str, Any]:
     passed = (
         value is not None and math.isfinite(value) and (value <= limit if upper else value >= limit)
@@ -48,6 +53,8 @@ def _criterion(
     result: dict[str, Any] = {"name": name, "value": value, "limit": limit, "passed": passed}
     if value is None and why_none:
         result["note"] = why_none
+    elif not passed and why_failed:
+        result["note"] = why_failed
     return result
 
 
@@ -149,7 +156,15 @@ def judge(
         )
     if criteria.max_overruns is not None:
         overruns = float(loop.timer.overruns)
-        results.append(_criterion("max_overruns", overruns, criteria.max_overruns, upper=True))
+        cycles = max(loop.completed, 1)
+        busy = (
+            f"{overruns:.0f} of {loop.completed} cycles ({overruns / cycles:.1%}) ended after "
+            "the next deadline; on a busy or shared machine `hilbench bench --only lateness` "
+            "shows how late an empty loop runs there"
+        )
+        results.append(
+            _criterion("max_overruns", overruns, criteria.max_overruns, upper=True, why_failed=busy)
+        )
     if criteria.max_latency_p99_us is not None:
         worst_p99 = max(
             (rig.latency.stats(lane).p99_s * 1e6 for lane in rig.lanes), default=math.inf

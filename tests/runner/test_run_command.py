@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 
 from bench.cli import main
+from bench.paths import configs_dir
 
 
 def test_json_summary_with_an_undetected_fault(
@@ -114,3 +115,26 @@ def test_a_run_folder_has_every_output(
         assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert plot.name in html
     assert "passive_failure" in html
+
+
+@pytest.mark.realtime
+def test_a_run_that_overruns_says_how_many_cycles_and_how_to_check_the_machine(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """At 10 kHz the AHRS cycle alone outlasts its 0.1 ms period: overruns are certain."""
+    text = (configs_dir() / "scenarios" / "triplex_pitch_sas.toml").read_text()
+    for old, new in (
+        ("plant_hz = 1000", "plant_hz = 10000"),
+        ("max_overruns = 1000", "max_overruns = 0"),
+    ):
+        assert old in text
+        text = text.replace(old, new)
+    path = tmp_path / "overrun.toml"
+    path.write_text(text)
+    argv = ["run", str(path), "--realtime", "--duration", "0.3", "--out", str(tmp_path / "run")]
+    code = main([*argv, "--no-zenoh", "--no-mavlink", "--no-report"])
+    out = capsys.readouterr().out
+    assert code == 1
+    line = next(line for line in out.splitlines() if "max_overruns" in line)
+    assert "[FAIL]" in line and "of 3000 cycles" in line
+    assert "hilbench bench --only lateness" in line
