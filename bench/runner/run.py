@@ -299,8 +299,6 @@ class _RunLoop:
             step = k + 1
             if step % self.record_every == 0:
                 self._rows.append(self.row.snapshot(rig, step))
-                if len(self._rows) >= _ROW_BACKLOG:
-                    self._write_rows()
             if self.vehicle is not None:
                 now = self.clock.now()
                 self.vehicle.poll(now)
@@ -308,8 +306,6 @@ class _RunLoop:
                     self._side_tasks.extend(self.vehicle.due_sends(now))
             if self.monitor is not None and step % self.monitor_every == 0:
                 self._queue_monitor(self.monitor)
-            if len(self._side_tasks) >= _SIDE_BACKLOG:
-                self._run_side_tasks()
             if self.progress is not None:
                 self.progress.update(result.state.t_s, rig)
             self._use_slack(step)
