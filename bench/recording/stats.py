@@ -63,6 +63,10 @@ class PercentileStats:
         return PercentileDict(p50=self.p50, p99=self.p99, max=self.max, n=self.n)
 
 
+_TOO_NARROW = 1e-9
+"""A histogram's range narrower than this, relative to its values, is treated as one value."""
+
+
 def histogram(values: Samples, bins: int = DEFAULT_HISTOGRAM_BINS) -> HistogramDict:
     """Equal-width histogram of the finite ``values`` for ``summary.json``'s ``latency_hist``."""
     if bins < 1:
@@ -70,7 +74,12 @@ def histogram(values: Samples, bins: int = DEFAULT_HISTOGRAM_BINS) -> HistogramD
     finite = _finite(values)
     if finite.size == 0:
         return HistogramDict(bin_edges_us=[], counts=[])
-    counts, edges = np.histogram(finite, bins=bins)
+    low, high = float(finite.min()), float(finite.max())
+    if high - low <= _TOO_NARROW * max(1.0, abs(high)):
+        # equal but for rounding (a lockstep run's latencies): numpy cannot split so narrow a
+        # range into ``bins`` distinct edges, so centre a 1 us range on it, as for equal values
+        low, high = low - 0.5, high + 0.5
+    counts, edges = np.histogram(finite, bins=bins, range=(low, high))
     return HistogramDict(
         bin_edges_us=[float(edge) for edge in edges], counts=[int(count) for count in counts]
     )

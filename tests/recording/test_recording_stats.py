@@ -41,3 +41,14 @@ def test_histogram_counts_every_finite_sample() -> None:
     assert histogram([], bins=5) == {"bin_edges_us": [], "counts": []}
     with pytest.raises(ValueError, match="bins"):
         histogram([1.0], bins=0)
+
+
+def test_histogram_of_values_equal_but_for_rounding() -> None:
+    # a lockstep run's latencies: one value, give or take the last bits of its float
+    samples = [4000.0, 4000.0 + 1e-12, 4000.0 - 5e-13, 4000.0]
+    hist = histogram(samples, bins=50)
+    assert sum(hist["counts"]) == 4 and len(hist["counts"]) == 50
+    assert hist["bin_edges_us"][0] == pytest.approx(3999.5)
+    assert hist["bin_edges_us"][-1] == pytest.approx(4000.5)
+    spread = histogram([10.0, 10.5], bins=5)  # a real spread keeps its own range
+    assert (spread["bin_edges_us"][0], spread["bin_edges_us"][-1]) == (10.0, 10.5)
