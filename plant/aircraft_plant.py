@@ -72,7 +72,9 @@ class AircraftPlant:
     """Steps one aircraft with the control surfaces held over each step (exact ZOH).
 
     ``surfaces`` are surface positions (after the actuators). ``reset(x0)`` takes perturbation
-    states by name (see ``state_names``); missing ones are zero.
+    states by name (see ``state_names``); missing ones are zero. ``advance`` steps without
+    building the derived outputs, which ``state`` builds when it is next read: a caller that
+    reads the state every few steps pays for it only then.
     """
 
     def __init__(self, aircraft: Aircraft, dt_s: float) -> None:
@@ -93,7 +95,8 @@ class AircraftPlant:
         self._t0_s = 0.0
         self._ticks: dict[float, int] = {}
         self._t_s = 0.0
-        self.state = self._derive_at_rest(Surfaces())
+        self._state: AircraftState | None = self._derive_at_rest(Surfaces())
+        self._last_step: tuple[Surfaces, FloatArray] | None = None
 
     def _stepper(self, dt_s: float) -> FloatArray:
         """``[[Ad, Bd], [A Ad, A Bd + B]]`` for ``dt_s``: one product of it with ``[x; u]``
@@ -117,11 +120,17 @@ class AircraftPlant:
         self._t0_s = t_s
         self._ticks = {}
         self._t_s = t_s
-        self.state = self._derive_at_rest(Surfaces())
-        return self.state
+        self._last_step = None
+        state = self._state = self._derive_at_rest(Surfaces())
+        return state
 
     def step(self, dt_s: float, surfaces: Surfaces) -> AircraftState:
         """Advance ``dt_s`` with ``surfaces`` held; return the state at the end of the step."""
+        self.advance(dt_s, surfaces)
+        return self.state
+
+    def advance(self, dt_s: float, surfaces: Surfaces) -> None:
+        """Advance ``dt_s`` with ``surfaces`` held, leaving ``state`` to be derived when read."""
         n = self._x.shape[0]
         xu = np.concatenate((self._x, (surfaces.eta_rad, surfaces.xi_rad, surfaces.zeta_rad)))
         out = self._stepper(dt_s) @ xu
@@ -133,9 +142,21 @@ class AircraftPlant:
             self._t_s = self._t0_s + ticks * dt_s
         else:
             self._t_s = self._t0_s + sum(count * dt for dt, count in self._ticks.items())
-        values: list[float] = out.tolist()
-        self.state = self._derive(surfaces, values[:n], values[n:])
-        return self.state
+        self._last_step = (surfaces, out)
+        self._state = None
+
+    @property
+    def state(self) -> AircraftState:
+        """The state at the end of the last step (or of the reset)."""
+        state = self._state
+        if state is None:
+            last = self._last_step
+            assert last is not None  # only advance() clears the state, and it sets last
+            surfaces, out = last
+            n = self._x.shape[0]
+            values: list[float] = out.tolist()
+            state = self._state = self._derive(surfaces, values[:n], values[n:])
+        return state
 
     @property
     def x(self) -> FloatArray:

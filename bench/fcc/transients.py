@@ -104,7 +104,8 @@ class _Window:
 
 
 class TransientMeter:
-    """Feed it every plant state (``observe``) and every FCC event (``on_event``).
+    """Feed it the plant states (``observe``: every one while ``watching``, else at least the
+    one just before each FCC event) and every FCC event (``on_event``).
 
     ``records`` collects one ``TransientRecord`` per measured event, in event order, as each
     window closes; ``finish`` closes the windows still open at the end of a run.
@@ -123,6 +124,12 @@ class TransientMeter:
         """Open a window for ``event`` if its kind is measured (needs one state observed)."""
         if event.kind in self.kinds and self._last is not None:
             self._open.append(_Window(event, self._last))
+
+    @property
+    def watching(self) -> bool:
+        """Whether a window is open, so every state must be observed; otherwise only the
+        states that may be an event's baseline (those of the cycles that can raise one)."""
+        return bool(self._open)
 
     def observe(self, state: AircraftState) -> list[TransientRecord]:
         """Account one plant state; returns the records whose window closed with it."""

@@ -30,7 +30,11 @@ class NoSasShadow:
         )
         self._demand = Surfaces()
         self.steps = 0
-        self.state: AircraftState = self._plant.state
+
+    @property
+    def state(self) -> AircraftState:
+        """The shadow's state after its last step."""
+        return self._plant.state
 
     def catch_up(self, steps: int, keep_going: Callable[[], bool] = lambda: True) -> bool:
         """Step until ``steps`` steps are done, or until ``keep_going()`` says stop (checked
@@ -38,11 +42,11 @@ class NoSasShadow:
         while self.steps < steps:
             if not keep_going():
                 return False
-            self.step((self.steps + 1) * self._dt_s)
+            self.advance((self.steps + 1) * self._dt_s)
         return True
 
-    def step(self, t_s: float) -> AircraftState:
-        """Advance one plant step ending at ``t_s``."""
+    def advance(self, t_s: float) -> None:
+        """Advance one plant step ending at ``t_s`` (the state is derived when read)."""
         self.steps += 1
         demand = self._demand
         eta, xi, zeta = self._actuators
@@ -51,6 +55,5 @@ class NoSasShadow:
             xi.step(demand.xi_rad, self._dt_s),
             zeta.step(demand.zeta_rad, self._dt_s),
         )
-        self.state = self._plant.step(self._dt_s, positions)
+        self._plant.advance(self._dt_s, positions)
         self._demand = pilot_surfaces(self._inputs, t_s)
-        return self.state

@@ -70,7 +70,7 @@ FrameSink = Callable[[str, can.Message], None]
 class CycleResult:
     """What one cycle produced that the runner records or publishes."""
 
-    state: AircraftState
+    t_s: float
     fcc_ran: bool = False
     events: list[FccEvent] = field(default_factory=list)
     transients: list[TransientRecord] = field(default_factory=list)
@@ -107,7 +107,6 @@ class BenchRig:
         self._rng = random.Random(seed)
 
         self.plant = AircraftPlant(aircraft, self.dt_s)
-        self.state = self.plant.state
         self.actuators = {
             axis: Actuator(aircraft.actuators[axis]) for axis in ("eta", "xi", "zeta")
         }
@@ -233,6 +232,11 @@ class BenchRig:
         self._fcc.prefetch(keep_going)
 
     @property
+    def state(self) -> AircraftState:
+        """The plant's state after the last cycle (the truth)."""
+        return self.plant.state
+
+    @property
     def sas_state(self) -> SasState:
         """The SAS engagement as the redundancy manager holds it."""
         return self.manager.sas
@@ -256,14 +260,18 @@ class BenchRig:
             self.actuators["xi"].step(demand.xi_rad, dt),
             self.actuators["zeta"].step(demand.zeta_rad, dt),
         )
-        self.state = state = self.plant.step(dt, positions)
-        result = CycleResult(state)
-        result.transients = self.transient_meter.observe(state)
+        self.plant.advance(dt, positions)
+        result = CycleResult(t_s)
+        phase = k % self.fcc_every
+        meter = self.transient_meter
+        # the state is derived only when read: by an open transient window, by the manager's
+        # cycle (whose state is the baseline of any event in it), by the AHRS, by the recorders
+        if meter.watching or phase == self._manager_phase:
+            result.transients = meter.observe(self.plant.state)
         self.pilot = pilot_surfaces(self.scenario.inputs, t_s)
         now = self.clock.now()
         if k % self.ahrs_every == 0:
-            self._send_ahrs(state, now)
-        phase = k % self.fcc_every
+            self._send_ahrs(self.plant.state, now)
         lanes_due = self._lanes_in_phase[phase]
         for lane in lanes_due:
             self.lane_outputs[lane] = self._fcc_lanes_step(lane, now)

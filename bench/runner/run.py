@@ -307,7 +307,7 @@ class _RunLoop:
             if self.monitor is not None and step % self.monitor_every == 0:
                 self._queue_monitor(self.monitor)
             if self.progress is not None:
-                self.progress.update(result.state.t_s, rig)
+                self.progress.update(result.t_s, rig)
             self._use_slack(step)
             self.completed = step
             timer.finish(k)

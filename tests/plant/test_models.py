@@ -223,3 +223,20 @@ def test_plant_step_dt_is_cached_and_exact_for_any_split() -> None:
     np.testing.assert_allclose(plant_a.x, plant_b.x, rtol=1e-9, atol=1e-12)
     assert a.t_s == pytest.approx(b.t_s)
     assert a.phi > 0.0 and a.psi != 0.0  # aileron right rolls right; heading integrates
+
+
+def test_plant_state_read_now_and_then_equals_the_state_read_every_step() -> None:
+    """``advance`` leaves the derived outputs for later: reading them every 7th step gives the
+    same states, at those steps, as reading them at every step, and the same final ``x``."""
+    every_step, now_and_then = AircraftPlant(_combat(), 0.01), AircraftPlant(_combat(), 0.01)
+    for k in range(1, 50):
+        surfaces = Surfaces(eta_rad=0.001 * k, xi_rad=-0.002 * k, zeta_rad=0.0005 * k)
+        eager = every_step.step(0.01, surfaces)
+        now_and_then.advance(0.01, surfaces)
+        if k % 7 == 0:
+            assert now_and_then.state == eager
+            assert now_and_then.state.surfaces == surfaces
+    np.testing.assert_array_equal(now_and_then.x, every_step.x)
+    assert now_and_then.state == every_step.state
+    reset = now_and_then.reset({"q": 0.1})
+    assert now_and_then.state is reset and reset.q == pytest.approx(0.1) and reset.t_s == 0.0
