@@ -1,69 +1,198 @@
-"""The run's CAN logs: one python-can writer per lane bus and format, fed after the fact.
+"""The run's CAN logs: python-can writers in a child process, fed the frames after the fact.
 
-The rig hands every frame it sends or receives to :meth:`DeferredCanLogs.sink`, which only
-keeps it; the run loop writes the kept frames when a cycle has time to spare. The files are
-the same as if each frame had been written at once, and the cycles do not pay for them.
+The rig hands every frame it sends or receives to :meth:`CanLogProcess.sink`, which only
+keeps it; when a cycle has time to spare, the run loop has :meth:`CanLogProcess.write` pack
+the kept frames and hand them to the writer process (``bench.runner.can_log_writer``) over a
+pipe. Packing takes about half a microsecond a frame where formatting a line takes about ten,
+and the writer works on the other core. The files are the same as if each frame had been
+written at once by the same writers.
 """
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
+import os
+import select
+import subprocess
+import sys
 from collections import deque
-from collections.abc import Callable
-from contextlib import ExitStack
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import IO
 
 import can
 
-from bench.recording import RunFolder
-from links.can.logs import log_writer
+from bench.recording.errors import RecordingError
+from bench.runner.can_log_writer import FrameRecord, encode_chunk
+
+PIPE_BYTES = 1 << 20
+"""The pipe's buffer is raised to this where the kernel allows (seconds of frames)."""
+CHUNK_FRAMES = 256
+"""Frames are pickled and handed to the pipe this many at a time (and the rest at the end)."""
+BLOCK_AT_BYTES = 8 << 20
+"""If the writer falls this far behind, the run waits for it rather than hold more."""
+READY_TIMEOUT_S = 60.0
+CLOSE_TIMEOUT_S = 120.0
 
 
-def open_lane_logs(
-    stack: ExitStack, folder: RunFolder, lanes: tuple[str, ...], formats: tuple[str, ...]
-) -> dict[str, list[can.Listener]]:
-    """One python-can log writer per lane bus and format (candump ``.log``, ``.asc``, ...),
-    each stopped (flushed and closed) when ``stack`` closes."""
-    logs: dict[str, list[can.Listener]] = {}
-    for lane in lanes:
-        logs[lane] = []
-        for fmt in formats:
-            writer = log_writer(folder.can_log_path(lane, fmt))
-            stack.callback(writer.stop)
-            logs[lane].append(writer)
-    return logs
+def _record(frame: can.Message) -> can.Message | FrameRecord:
+    """The cheap tuple of a classic data frame, else the frame itself (see the writer)."""
+    if frame.is_error_frame or frame.is_remote_frame or frame.is_fd:
+        return frame
+    return (
+        frame.timestamp,
+        frame.arbitration_id,
+        frame.is_extended_id,
+        frame.is_rx,
+        frame.dlc,
+        bytes(frame.data),
+        frame.channel,
+    )
 
 
-class DeferredCanLogs:
-    """Holds the frames of each lane bus until :meth:`write` gives them to its writers."""
+class CanLogProcess:
+    """Holds the frames of each lane bus and hands them to the log writer process.
 
-    def __init__(self, writers: dict[str, list[can.Listener]]) -> None:
-        self._writes = {
-            lane: tuple(writer.on_message_received for writer in lane_writers)
-            for lane, lane_writers in writers.items()
-        }
+    ``paths`` gives each lane bus its files (the suffix picks the format). The writer starts
+    at once; :meth:`wait_ready` raises :class:`RecordingError` if it could not open them.
+    :meth:`close` hands over every frame still held, ends the pipe and waits until the
+    writer has closed and fsynced the files. Should the run die without closing, the writer
+    still writes everything it was handed.
+    """
+
+    def __init__(self, paths: Mapping[str, Sequence[Path]]) -> None:
+        self._paths = {lane: tuple(lane_paths) for lane, lane_paths in paths.items()}
+        self._lane_index = {lane: index for index, lane in enumerate(self._paths)}
         self._pending: deque[tuple[str, can.Message]] = deque()
+        self._packed: list[tuple[int, can.Message | FrameRecord]] = []
+        self._out = bytearray()
+        self._closed = False
+        self._failed: RecordingError | None = None
+        self._process = subprocess.Popen(
+            [sys.executable, "-m", "bench.runner.can_log_writer"],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            start_new_session=True,  # a Ctrl-C for the run is not one for its logs
+        )
+        assert self._process.stdin is not None
+        self._stdin: IO[bytes] = self._process.stdin
+        self._fd = self._stdin.fileno()
+        with contextlib.suppress(OSError):  # above the kernel's limit: the default size
+            fcntl.fcntl(self._fd, fcntl.F_SETPIPE_SZ, PIPE_BYTES)
+        os.set_blocking(self._fd, False)
+        self._out += encode_chunk([[str(path) for path in p] for p in self._paths.values()])
+        self._send(block=True)
+
+    @property
+    def writer_pid(self) -> int:
+        """The writer process's id."""
+        return self._process.pid
 
     @property
     def backlog(self) -> int:
-        """Frames waiting to be written."""
+        """Frames held, not yet handed to the writer."""
         return len(self._pending)
 
     def sink(self, lane: str, frame: can.Message) -> None:
         """Hold one frame sent or received on ``lane``'s bus for its logs."""
         self._pending.append((lane, frame))
 
-    def flush(self) -> None:
-        """Write every held frame, in order."""
-        self.write()
+    def wait_ready(self) -> None:
+        """Return once the writer has opened every file; :class:`RecordingError` if not."""
+        stdout = self._process.stdout
+        assert stdout is not None
+        readable, _, _ = select.select([stdout], [], [], READY_TIMEOUT_S)
+        line = stdout.readline() if readable else b""
+        if line != b"ok\n":
+            reason = line.decode(errors="replace").strip() or "no answer"
+            raise self._failure(f"could not open the CAN logs ({reason})")
 
     def write(self, keep_going: Callable[[], bool] | None = None, limit: int | None = None) -> int:
-        """Write held frames in order while ``keep_going()`` (checked before each) and at most
-        ``limit`` of them; returns how many were written."""
-        writes = self._writes
-        pending = self._pending
+        """Hand held frames over in order while ``keep_going()`` (checked before each) and at
+        most ``limit`` of them; returns how many were taken."""
+        pending, lane_index, packed = self._pending, self._lane_index, self._packed
         done = 0
         while pending and done != limit and (keep_going is None or keep_going()):
             lane, frame = pending.popleft()
-            for write in writes[lane]:
-                write(frame)
+            packed.append((lane_index[lane], _record(frame)))
             done += 1
+            if len(packed) == CHUNK_FRAMES:
+                self._hand_over(block=False)
         return done
+
+    def flush(self) -> None:
+        """Hand every held frame to the writer, waiting for the pipe if need be."""
+        self.write()
+        self._hand_over(block=True)
+
+    def close(self) -> None:
+        """Flush, end the pipe, wait for the writer to close its files; closing twice is
+        harmless. :class:`RecordingError` if the writer failed."""
+        if self._closed:
+            return
+        self._closed = True
+        if self._failed is not None:
+            return  # raised once already, where it happened
+        try:
+            self.flush()
+        finally:
+            self._stdin.close()
+        try:
+            code = self._process.wait(CLOSE_TIMEOUT_S)
+        except subprocess.TimeoutExpired:
+            self._process.kill()
+            raise self._failure(f"did not finish within {CLOSE_TIMEOUT_S:g} s") from None
+        if code != 0:
+            raise self._failure(f"exited with code {code}")
+        self._drain_pipes()
+
+    def _hand_over(self, block: bool) -> None:
+        """Pickle the packed frames onto the outgoing bytes and write what the pipe takes
+        (all of it when ``block``, or when the writer is far behind)."""
+        if self._packed:
+            self._out += encode_chunk(self._packed)
+            self._packed.clear()
+        self._send(block=block or len(self._out) >= BLOCK_AT_BYTES)
+
+    def _send(self, block: bool) -> None:
+        if self._failed is not None:
+            raise self._failed
+        out = self._out
+        while out:
+            try:
+                written = os.write(self._fd, out)
+            except BlockingIOError:
+                if not block:
+                    return
+                select.select([], [self._fd], [], 1.0)
+                if self._process.poll() is not None:
+                    raise self._failure("stopped while frames were waiting") from None
+                continue
+            except BrokenPipeError:
+                raise self._failure("stopped while frames were waiting") from None
+            del out[:written]
+
+    def _failure(self, what: str) -> RecordingError:
+        """The error to raise (and remember), with the writer's own last words."""
+        if self._process.poll() is None:
+            self._process.kill()
+        self._process.wait()
+        detail = self._drain_pipes()
+        files = ", ".join(str(path) for paths in self._paths.values() for path in paths)
+        self._failed = RecordingError(
+            f"CAN log writer {what}{': ' + detail if detail else ''} ({files})"
+        )
+        return self._failed
+
+    def _drain_pipes(self) -> str:
+        """Close the writer's outputs; what it said on stderr."""
+        said = b""
+        stderr, stdout = self._process.stderr, self._process.stdout
+        if stderr is not None and not stderr.closed:
+            said = stderr.read()
+            stderr.close()
+        if stdout is not None and not stdout.closed:
+            stdout.close()
+        return said.decode(errors="replace").strip()

@@ -29,7 +29,7 @@ from bench.fcc.config import load_fcc_config
 from bench.fcc.events import FccEvent
 from bench.paths import configs_dir
 from bench.recording import PercentileStats, RunFolder, RunRecorder, histogram
-from bench.runner.can_logs import DeferredCanLogs, open_lane_logs
+from bench.runner.can_logs import CanLogProcess
 from bench.runner.comparison import NoSasShadow
 from bench.runner.loop_timing import LoopTimer
 from bench.runner.progress import ProgressLine
@@ -127,12 +127,13 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
         scenario.name, base_dir=options.base_dir, out=options.out, overwrite=options.overwrite
     )
     with ExitStack() as stack, _sigterm_raises():
-        can_logs = DeferredCanLogs(
-            open_lane_logs(
-                stack, folder, fcc_config.redundancy.architecture.lanes, scenario.can.log_formats
-            )
+        can_logs = CanLogProcess(
+            {
+                lane: [folder.can_log_path(lane, fmt) for fmt in scenario.can.log_formats]
+                for lane in fcc_config.redundancy.architecture.lanes
+            }
         )
-        stack.callback(can_logs.flush)
+        stack.callback(can_logs.close)
         rig = BenchRig(
             scenario,
             aircraft,
@@ -160,6 +161,7 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
         row = SignalRow(rig.lanes, with_nosas=shadow is not None)
         recorder = RunRecorder(folder, row.columns)
         stack.callback(recorder.close)
+        can_logs.wait_ready()
         stack.enter_context(_setup_frozen())
         loop = _RunLoop(
             rig,
@@ -253,7 +255,7 @@ class _RunLoop:
         monitor: MonitorPublisher | None,
         shadow: NoSasShadow | None,
         progress: ProgressLine | None,
-        can_logs: DeferredCanLogs | None = None,
+        can_logs: CanLogProcess | None = None,
     ) -> None:
         rates = rig.scenario.rates
         self.rig = rig

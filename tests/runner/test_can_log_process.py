@@ -1,15 +1,23 @@
-"""The run's CAN logs are written after the fact: in order, complete, and only as much at a
-time as the run loop allows."""
+"""The run's CAN logs, written by a child process: in order, complete, byte for byte what
+the writers write in process, only as much at a time as the run loop allows, and never lost
+to an interrupt; a writer that cannot write says so."""
 
 from __future__ import annotations
 
-from contextlib import ExitStack
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
 from pathlib import Path
 
 import can
+import pytest
 
-from bench.recording import RunFolder
-from bench.runner.can_logs import DeferredCanLogs, open_lane_logs
+from bench.recording.errors import RecordingError
+from bench.runner.can_logs import CanLogProcess
+from links.can.logs import log_writer
 
 
 def _frame(index: int) -> can.Message:
@@ -21,27 +29,124 @@ def _frame(index: int) -> can.Message:
     )
 
 
-def test_frames_are_held_then_written_in_order_within_the_limits(tmp_path: Path) -> None:
-    folder = RunFolder.create("logs", out=tmp_path / "run")
-    with ExitStack() as stack:
-        logs = DeferredCanLogs(open_lane_logs(stack, folder, ("A", "B"), ("log", "asc")))
-        for index in range(40):
-            logs.sink("A" if index % 2 == 0 else "B", _frame(index))
-        assert logs.backlog == 40
-        assert logs.write(limit=5) == 5
-        calls = 0
+def _odd_frames() -> list[can.Message]:
+    """Every kind of frame a bus can carry, through the cheap path and the other."""
+    return [
+        can.Message(timestamp=5.0, arbitration_id=0x12C, data=b"\x01\x02", channel="busA"),
+        can.Message(timestamp=5.001, arbitration_id=0x1ABCDEF, is_extended_id=True, is_rx=False),
+        can.Message(timestamp=5.002, arbitration_id=0x7FF, is_remote_frame=True, dlc=4),
+        can.Message(timestamp=5.003, is_error_frame=True, channel=2),
+        can.Message(
+            timestamp=5.004,
+            arbitration_id=0x100,
+            is_fd=True,
+            bitrate_switch=True,
+            data=bytes(range(12)),
+            channel=0,
+        ),
+        can.Message(timestamp=5.005, arbitration_id=0x101, data=b"\xff" * 8, channel=None),
+    ]
 
-        def three_more() -> bool:
-            nonlocal calls
-            calls += 1
-            return calls <= 3
 
-        assert logs.write(three_more) == 3
-        assert logs.backlog == 32
-        logs.flush()
-        assert logs.backlog == 0
+def test_frames_are_held_then_handed_over_in_order_within_the_limits(tmp_path: Path) -> None:
+    paths = {lane: [tmp_path / f"{lane}.{fmt}" for fmt in ("log", "asc", "blf")] for lane in "AB"}
+    logs = CanLogProcess(paths)
+    logs.wait_ready()
+    for index in range(600):
+        logs.sink("A" if index % 2 == 0 else "B", _frame(index))
+    assert logs.backlog == 600
+    assert logs.write(limit=5) == 5
+    calls = 0
+
+    def three_more() -> bool:
+        nonlocal calls
+        calls += 1
+        return calls <= 3
+
+    assert logs.write(three_more) == 3
+    assert logs.backlog == 592
+    logs.close()
+    assert logs.backlog == 0
+    logs.close()  # twice is harmless
     for lane, first in (("A", 0), ("B", 1)):
-        for fmt in ("log", "asc"):
-            frames = list(can.LogReader(folder.can_log_path(lane, fmt)))
-            assert [int.from_bytes(f.data, "big") for f in frames] == list(range(first, 40, 2))
-            assert [f.arbitration_id for f in frames] == [300 + i % 3 for i in range(first, 40, 2)]
+        for path in paths[lane]:
+            frames = list(can.LogReader(path))
+            assert [int.from_bytes(f.data, "big") for f in frames] == list(range(first, 600, 2))
+            assert [f.arbitration_id for f in frames] == [300 + i % 3 for i in range(first, 600, 2)]
+
+
+def test_the_files_are_byte_for_byte_those_of_the_writers_in_process(tmp_path: Path) -> None:
+    frames = [*_odd_frames(), *(_frame(i) for i in range(300)), *_odd_frames()]
+    logs = CanLogProcess({"A": [tmp_path / "child.log", tmp_path / "child.asc"]})
+    logs.wait_ready()
+    for frame in frames:
+        logs.sink("A", frame)
+    logs.close()
+    for suffix in ("log", "asc"):
+        writer = log_writer(tmp_path / f"here.{suffix}")
+        for frame in frames:
+            writer.on_message_received(frame)
+        writer.stop()
+        here = (tmp_path / f"here.{suffix}").read_text().splitlines()
+        child = (tmp_path / f"child.{suffix}").read_text().splitlines()
+        if suffix == "asc":  # the first line is the wall-clock date the file was opened
+            here, child = here[1:], child[1:]
+        assert child == here and len(child) >= len(frames)
+
+
+def test_a_log_that_cannot_be_opened_is_named(tmp_path: Path) -> None:
+    blocked = tmp_path / "not-a-folder"
+    blocked.write_text("a file, so nothing can be created under it")
+    logs = CanLogProcess({"A": [blocked / "can-A.log"]})
+    with pytest.raises(RecordingError, match=r"could not open the CAN logs.*not-a-folder"):
+        logs.wait_ready()
+    logs.close()
+
+
+def _wait_gone(pid: int) -> None:
+    """Until ``pid`` has exited (it stays a zombie, the test's child, until reaped)."""
+    deadline = time.monotonic() + 10.0
+    while time.monotonic() < deadline:
+        state = Path(f"/proc/{pid}/stat").read_text().split()[2]
+        if state == "Z":
+            return
+        time.sleep(0.01)
+    raise AssertionError(f"process {pid} did not exit")
+
+
+def test_a_writer_that_dies_is_reported_once(tmp_path: Path) -> None:
+    logs = CanLogProcess({"A": [tmp_path / "can-A.log"]})
+    logs.wait_ready()
+    os.kill(logs.writer_pid, signal.SIGKILL)
+    _wait_gone(logs.writer_pid)
+    for index in range(10):
+        logs.sink("A", _frame(index))
+    with pytest.raises(RecordingError, match=r"CAN log writer stopped while frames were waiting"):
+        logs.flush()
+    logs.close()  # already reported: no second error
+
+
+def test_frames_handed_over_survive_the_run_being_killed(tmp_path: Path) -> None:
+    path = tmp_path / "can-A.log"
+    script = textwrap.dedent(
+        f"""
+        import os, signal, can
+        from bench.runner.can_logs import CanLogProcess
+        logs = CanLogProcess({{"A": [{str(path)!r}]}})
+        logs.wait_ready()
+        for index in range(1000):
+            logs.sink("A", can.Message(timestamp=float(index), arbitration_id=5, data=b"x"))
+        logs.flush()
+        os.kill(os.getpid(), signal.SIGKILL)
+        """
+    )
+    run = subprocess.run([sys.executable, "-c", script], check=False, timeout=60)
+    assert run.returncode == -signal.SIGKILL
+    deadline = time.monotonic() + 20.0
+    count = 0
+    while time.monotonic() < deadline:
+        count = len(path.read_text().splitlines()) if path.exists() else 0
+        if count == 1000:
+            break
+        time.sleep(0.05)
+    assert count == 1000

@@ -145,3 +145,6 @@ def test_interrupted_run_leaves_a_complete_folder(
         json.loads(line)
     frames = list(can.LogReader(out / "can-A.log"))
     assert frames and all(frame.dlc == 8 for frame in frames)
+    # nor may a frame: lane A's bus carries 10 AHRS and 3 command frames per 5 ms FCC frame
+    expected = 13 * 200 * summary["sim_time_s"]
+    assert abs(len(frames) - expected) <= 2 * 13, (len(frames), expected)

@@ -1,0 +1,136 @@
+"""The CAN log writer process: python-can writers fed, over a pipe, by the run that owns it.
+
+``python -m bench.runner.can_log_writer`` reads length-prefixed pickled chunks on stdin:
+first the log paths of each lane bus, then lists of frame records, until end of file. It
+answers the paths with one line on stdout, ``ok`` once every file is open, or ``error:
+<why>``. At end of file (the run closed the pipe, or died) it writes what it holds, stops
+every writer (flushed, fsynced, closed) and exits 0; any error is one line on stderr and exit
+1. It runs in its own session, so a Ctrl-C meant for the run does not cut its logs short.
+
+A record is ``(lane_index, frame)``, the frame either a ``can.Message`` or, for the classic
+data frames that are nearly all of the traffic and cost a tenth as much to pickle, the tuple
+``(timestamp, arbitration_id, is_extended_id, is_rx, dlc, data, channel)``.
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import struct
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import IO, Any
+
+import can
+
+from links.can.logs import log_writer
+
+LENGTH = struct.Struct("<I")
+"""Each chunk on the pipe is its length, then that many bytes of pickle."""
+
+FrameRecord = tuple[float, int, bool, bool, int, bytes, Any]
+"""A classic data frame: timestamp, arbitration id, extended, rx, dlc, data, channel."""
+
+
+def encode_chunk(value: object) -> bytes:
+    """``value`` pickled and length-prefixed, ready for the pipe."""
+    payload = pickle.dumps(value, pickle.HIGHEST_PROTOCOL)
+    return LENGTH.pack(len(payload)) + payload
+
+
+def read_chunk(stream: IO[bytes]) -> Any | None:
+    """The next chunk's value, or ``None`` at a clean end of file (``EOFError`` if cut)."""
+    head = stream.read(LENGTH.size)
+    if not head:
+        return None
+    if len(head) != LENGTH.size:
+        raise EOFError("the pipe ended inside a chunk's length")
+    (size,) = LENGTH.unpack(head)
+    payload = stream.read(size)
+    if len(payload) != size:
+        raise EOFError(f"the pipe ended {size - len(payload)} bytes short of a chunk")
+    return pickle.loads(payload)
+
+
+def as_message(frame: can.Message | FrameRecord) -> can.Message:
+    """The ``can.Message`` of a record's frame."""
+    if isinstance(frame, can.Message):
+        return frame
+    timestamp, arbitration_id, extended, rx, dlc, data, channel = frame
+    return can.Message(
+        timestamp=timestamp,
+        arbitration_id=arbitration_id,
+        is_extended_id=extended,
+        is_rx=rx,
+        dlc=dlc,
+        data=data,
+        channel=channel,
+        check=False,
+    )
+
+
+def _open_writers(paths: Sequence[Sequence[str]]) -> list[list[can.Listener]]:
+    writers: list[list[can.Listener]] = []
+    try:
+        for lane_paths in paths:
+            writers.append([])
+            for path in lane_paths:
+                writers[-1].append(log_writer(Path(path)))
+    except BaseException:
+        for lane_writers in writers:
+            for writer in lane_writers:
+                writer.stop()
+        raise
+    return writers
+
+
+def _close(writers: list[list[can.Listener]], paths: Sequence[Sequence[str]]) -> None:
+    """Stop every writer (a binary log writes its last block then), then fsync each file."""
+    for lane_writers in writers:
+        for writer in lane_writers:
+            writer.stop()
+    for lane_paths in paths:
+        for path in lane_paths:
+            descriptor = os.open(path, os.O_RDONLY)
+            try:
+                os.fsync(descriptor)
+            finally:
+                os.close(descriptor)
+
+
+def serve(stdin: IO[bytes], stdout: IO[bytes]) -> None:
+    """Open the logs named by the first chunk, then write every frame until end of file."""
+    paths = read_chunk(stdin)
+    if paths is None:
+        return
+    try:
+        writers = _open_writers(paths)
+    except (OSError, ValueError) as error:
+        stdout.write(f"error: {error}\n".encode())
+        stdout.flush()
+        raise
+    stdout.write(b"ok\n")
+    stdout.flush()
+    try:
+        while (records := read_chunk(stdin)) is not None:
+            for lane_index, frame in records:
+                message = as_message(frame)
+                for writer in writers[lane_index]:
+                    writer.on_message_received(message)
+    finally:
+        _close(writers, paths)
+
+
+def main() -> int:
+    """Serve stdin until end of file; 0 when every log was written and closed."""
+    try:
+        serve(sys.stdin.buffer, sys.stdout.buffer)
+    except Exception as error:  # the run reads this line; the logs are closed by then
+        print(f"CAN log writer: {type(error).__name__}: {error}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
