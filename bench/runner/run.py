@@ -303,7 +303,8 @@ class _RunLoop:
                 self._rows.append(self.row.snapshot(rig, step))
             if self.vehicle is not None:
                 now = self.clock.now()
-                self.vehicle.poll(now)
+                if k % rig.fcc_every == rig.manager_phase:  # the ground station, per FCC frame
+                    self.vehicle.poll(now)
                 if k % self.telemetry_every == self.telemetry_cycle:
                     self._side_tasks.extend(self.vehicle.due_sends(now))
             if self.monitor is not None and step % self.monitor_every == 0:
