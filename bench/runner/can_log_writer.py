@@ -5,7 +5,8 @@ first the log paths of each lane bus, then lists of frame records, until end of 
 answers the paths with one line on stdout, ``ok`` once every file is open, or ``error:
 <why>``. At end of file (the run closed the pipe, or died) it writes what it holds, stops
 every writer (flushed, fsynced, closed) and exits 0; any error is one line on stderr and exit
-1. It runs in its own session, so a Ctrl-C meant for the run does not cut its logs short.
+1. It runs in its own session, so a Ctrl-C meant for the run does not cut its logs short,
+and at idle priority, so it never takes a core from the run.
 
 A record is ``(lane_index, frame)``, the frame either a ``can.Message`` or, for the classic
 data frames that are nearly all of the traffic and cost a tenth as much to pickle, the tuple
@@ -14,6 +15,7 @@ data frames that are nearly all of the traffic and cost a tenth as much to pickl
 
 from __future__ import annotations
 
+import contextlib
 import os
 import pickle
 import struct
@@ -99,6 +101,14 @@ def _close(writers: list[list[can.Listener]], paths: Sequence[Sequence[str]]) ->
                 os.close(descriptor)
 
 
+def _idle_priority() -> None:
+    """Run only on CPU time nobody else wants (``SCHED_IDLE``): woken by a chunk, the writer
+    must never take the core from the run's 1 ms loop (at normal priority it did, and the
+    loop's overruns doubled). Where the policy is missing, the writer runs as it is."""
+    with contextlib.suppress(AttributeError, OSError):
+        os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))
+
+
 def serve(stdin: IO[bytes], stdout: IO[bytes]) -> None:
     """Open the logs named by the first chunk, then write every frame until end of file."""
     paths = read_chunk(stdin)
@@ -124,6 +134,7 @@ def serve(stdin: IO[bytes], stdout: IO[bytes]) -> None:
 
 def main() -> int:
     """Serve stdin until end of file; 0 when every log was written and closed."""
+    _idle_priority()
     try:
         serve(sys.stdin.buffer, sys.stdout.buffer)
     except Exception as error:  # the run reads this line; the logs are closed by then

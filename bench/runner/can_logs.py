@@ -28,8 +28,10 @@ from bench.runner.can_log_writer import FrameRecord, encode_chunk
 
 PIPE_BYTES = 1 << 20
 """The pipe's buffer is raised to this where the kernel allows (seconds of frames)."""
-CHUNK_FRAMES = 256
-"""Frames are pickled and handed to the pipe this many at a time (and the rest at the end)."""
+CHUNK_FRAMES = 32
+"""Frames are pickled and handed to the pipe this many at a time (and the rest at the end):
+about 20 us each time, small enough for the slack of a 1 ms cycle (256 at a time took long
+enough to make cycles overrun)."""
 BLOCK_AT_BYTES = 8 << 20
 """If the writer falls this far behind, the run waits for it rather than hold more."""
 READY_TIMEOUT_S = 60.0

@@ -150,3 +150,14 @@ def test_frames_handed_over_survive_the_run_being_killed(tmp_path: Path) -> None
             break
         time.sleep(0.05)
     assert count == 1000
+
+
+def test_the_writer_runs_at_idle_priority(tmp_path: Path) -> None:
+    """It must never take the core from the run's loop (at normal priority, its wake-ups
+    made the loop overrun)."""
+    logs = CanLogProcess({"A": [tmp_path / "can-A.log"]})
+    logs.wait_ready()
+    try:
+        assert os.sched_getscheduler(logs.writer_pid) == os.SCHED_IDLE
+    finally:
+        logs.close()
