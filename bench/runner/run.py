@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import gc
 import math
-import signal
 import time
 from collections import deque
 from collections.abc import Callable, Iterator
@@ -18,7 +17,6 @@ from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
-from types import FrameType
 from typing import Any
 
 import numpy as np
@@ -35,6 +33,7 @@ from bench.runner.loop_timing import LoopTimer
 from bench.runner.progress import ProgressLine
 from bench.runner.rig import BenchRig
 from bench.runner.signals import RowSnapshot, SignalRow
+from bench.runner.stop_signals import StopRequest, TerminatedError, stop_on_signals
 from bench.runner.vehicle import VehicleLink
 from bench.runner.verdict import judge
 from bench.scenario.model import LaneHosting, RunMode, Scenario
@@ -78,26 +77,6 @@ class RunOutcome:
     extra: dict[str, Any] = field(default_factory=dict)
 
 
-class _TerminatedError(Exception):
-    """SIGTERM, turned into an exception so the ``finally`` blocks run."""
-
-
-@contextmanager
-def _sigterm_raises() -> Iterator[None]:
-    def handler(_signum: int, _frame: FrameType | None) -> None:
-        raise _TerminatedError
-
-    try:
-        previous = signal.signal(signal.SIGTERM, handler)
-    except ValueError:  # not the main thread: leave signals alone
-        yield
-        return
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-
-
 @contextmanager
 def _setup_frozen() -> Iterator[None]:
     """Keep the garbage collector off everything built before the loop while it runs.
@@ -126,7 +105,7 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
     folder = RunFolder.create(
         scenario.name, base_dir=options.base_dir, out=options.out, overwrite=options.overwrite
     )
-    with ExitStack() as stack, _sigterm_raises():
+    with ExitStack() as stack, stop_on_signals() as stop:
         can_logs = CanLogProcess(
             {
                 lane: [folder.can_log_path(lane, fmt) for fmt in scenario.can.log_formats]
@@ -175,12 +154,13 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
             shadow,
             ProgressLine(duration_s) if options.progress else None,
             can_logs,
+            stop,
         )
         verdict_override: str | None = None
         wall_start, cpu_start = time.monotonic(), time.process_time()
         try:
             loop.run()
-        except (KeyboardInterrupt, _TerminatedError):
+        except (KeyboardInterrupt, TerminatedError):
             verdict_override = "interrupted"
         finally:
             wall_time = time.monotonic() - wall_start
@@ -256,6 +236,7 @@ class _RunLoop:
         shadow: NoSasShadow | None,
         progress: ProgressLine | None,
         can_logs: CanLogProcess | None = None,
+        stop: StopRequest | None = None,
     ) -> None:
         rates = rig.scenario.rates
         self.rig = rig
@@ -268,6 +249,7 @@ class _RunLoop:
         self.shadow = shadow
         self.progress = progress
         self.can_logs = can_logs
+        self.stop = stop or StopRequest()
         self.cycles = round(duration_s * rates.plant_hz)
         self.timer = LoopTimer(clock, rig.dt_s, self.cycles)
         self.record_every = round(rates.plant_hz / rates.record_hz)
@@ -291,8 +273,10 @@ class _RunLoop:
             if self.mode is RunMode.REALTIME and rig.waits_on_commands
             else None
         )
+        stop = self.stop
         for k in range(self.cycles):
             timer.wait(k, idle)
+            stop.check()  # a Ctrl-C or SIGTERM stops the run here, between two cycles
             result = rig.cycle(k)
             if result.events:
                 self._on_events(result.events)
