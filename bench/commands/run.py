@@ -83,6 +83,7 @@ def _print_summary(summary: dict[str, object], folder: Path) -> None:
         f"  sim {summary['sim_time_s']:.2f} s in {summary['wall_time_s']:.2f} s wall; "
         f"lateness p50 {lateness['p50']:.0f} us p99 {lateness['p99']:.0f} us "
         f"max {lateness['max']:.0f} us; overruns {timing['overruns']}"
+        f" ({timing.get('overruns_machine', 0)} the machine's)"
     )
     criteria = summary["criteria"]
     assert isinstance(criteria, list)

@@ -159,8 +159,9 @@ def judge(
         cycles = max(loop.completed, 1)
         busy = (
             f"{overruns:.0f} of {loop.completed} cycles ({overruns / cycles:.1%}) ended after "
-            "the next deadline; on a busy or shared machine `hilbench bench --only lateness` "
-            "shows how late an empty loop runs there"
+            f"the next deadline, {loop.timer.overruns_machine} of them the machine's (the "
+            "process off the CPU or woken late); on a busy or shared machine "
+            "`hilbench bench --only lateness` shows how late an empty loop runs there"
         )
         results.append(
             _criterion("max_overruns", overruns, criteria.max_overruns, upper=True, why_failed=busy)
