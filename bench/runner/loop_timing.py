@@ -5,12 +5,13 @@ late cycle is followed by on-time ones instead of shifting the whole schedule. A
 finishes after the next deadline is an overrun; the loop runs the next cycle at once and
 catches up, which keeps simulated time locked to wall time.
 
-Each overrun is also put down to the machine or to the loop's own work. It is the machine's
+Each overrun is also sorted by what kept the cycle from its deadline. It is the machine's
 when the process was off the CPU for at least half a period of the cycle (wall time minus
-the thread's CPU time), or when the cycle was woken half a period late without a late
-cycle before it, and so is every overrun that follows one of the machine's in the same run
-of overruns (the catch-up). On a shared machine that is most of them; the rest are cycles
-whose own work did not fit.
+the thread's CPU time, which leaves out time stolen by the hypervisor), or when the cycle
+was woken half a period late without a late cycle before it, and so is every overrun that
+follows one of the machine's in the same run of overruns (the catch-up). The others ran on
+the CPU past the deadline: too much work in the cycle, or a CPU slowed down (on a shared
+host, by its neighbours' use of caches and memory); timing alone cannot tell those apart.
 """
 
 from __future__ import annotations

@@ -160,7 +160,8 @@ def judge(
         busy = (
             f"{overruns:.0f} of {loop.completed} cycles ({overruns / cycles:.1%}) ended after "
             f"the next deadline, {loop.timer.overruns_machine} of them the machine's (the "
-            "process off the CPU or woken late); on a busy or shared machine "
+            "process off the CPU or woken late), the others on the CPU past the deadline (too "
+            "much work, or a CPU slowed by a busy host); on a busy or shared machine "
             "`hilbench bench --only lateness` shows how late an empty loop runs there"
         )
         results.append(

@@ -1,5 +1,5 @@
 """Overruns, and which of them were the machine's: the process off the CPU, or woken late,
-and the catch-up after; the rest are the loop's own work that did not fit."""
+and the catch-up after; the rest ran on the CPU past the deadline."""
 
 from __future__ import annotations
 
@@ -28,7 +28,7 @@ def _timer(machine: _Machine, cycles: int) -> LoopTimer:
     return LoopTimer(machine.clock, PERIOD, cycles, cpu_time=lambda: machine.cpu_s)
 
 
-def test_work_that_does_not_fit_is_the_loops_own() -> None:
+def test_work_that_does_not_fit_is_not_put_down_to_the_machine() -> None:
     machine = _Machine()
     timer = _timer(machine, 10)
     timer.wait(0)
