@@ -37,7 +37,7 @@ class TimingStats:
     max_us: float
     overruns: int
     cycles: int
-    overruns_machine: int = 0
+    overruns_machine: int
 
     def to_dict(self) -> dict[str, object]:
         """The ``timing`` block of ``summary.json``."""

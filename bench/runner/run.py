@@ -196,7 +196,7 @@ _SLACK_MARGIN_S = 0.0002
 deadline."""
 _LOG_BACKLOG = 2000
 _LOG_FORCED = 16
-"""Beyond ``_LOG_BACKLOG`` frames waiting for the CAN logs, each cycle writes ``_LOG_FORCED``
+"""Beyond ``_LOG_BACKLOG`` frames waiting for the CAN logs, each cycle hands over ``_LOG_FORCED``
 of them whatever its slack (about twice what a cycle adds): the backlog shrinks again without
 one cycle paying for all of it."""
 _ROW_BACKLOG = 100
@@ -304,7 +304,7 @@ class _RunLoop:
         clock stands still, so all of it): in an AHRS cycle the FCC side reads the frames
         just sent (else the next lane step does), then the waiting telemetry and monitor
         messages go out, the rows of ``signals.csv`` are built and written, the no-SAS shadow
-        catches up, and the CAN logs are written."""
+        catches up, and the CAN log frames are handed to their writer."""
         now = self.clock.now
         stop_s = self.timer.deadline(step) - _SLACK_MARGIN_S
 
