@@ -19,6 +19,7 @@ from bench.lanes.process_lane import health_name
 from bench.lanes.report_codec import report_from_dict
 from bench.lanes.supervisor import LaneLaunch, LaneStartError, LaneSupervisor
 from bench.paths import configs_dir
+from bench.scenario.loader import load_scenario
 from links.can.canaerospace import LaneEncoder
 from links.can.idmap import load_id_map
 from links.can.integrity import LaneReceiver
@@ -79,6 +80,22 @@ def _fly(
     return seq
 
 
+def _fly_until_answered(
+    buses: dict[str, can.BusABC],
+    answers: int,
+    tracker: LatencyTracker,
+    receiver: LaneReceiver,
+    limit_s: float = 10.0,
+) -> int:
+    """Fly in 0.1 s steps until lane B answered ``answers`` more samples (or ``limit_s``
+    passed: a busy machine slows the lane and this loop alike); returns how many it did."""
+    before = tracker.stats("B").n
+    deadline = time.monotonic() + limit_s
+    while tracker.stats("B").n - before < answers and time.monotonic() < deadline:
+        _fly(buses, 0.1, tracker, receiver)
+    return tracker.stats("B").n - before
+
+
 @dataclass
 class LaneB:
     """Lane B running as a process, its health on zenoh, and our reading of its commands."""
@@ -113,15 +130,13 @@ def test_lane_answers_with_traced_commands_and_reports_health(
 ) -> None:
     supervisor, tracker, receiver = lane_b.supervisor, lane_b.tracker, lane_b.receiver
     pid = supervisor.pids()["B"]
-    _fly(buses, 1.0, tracker, receiver)
+    assert _fly_until_answered(buses, 51, tracker, receiver) > 50  # traced to our samples
     command = receiver.latest_command(time.monotonic())
     assert command is not None
     # eta = pilot - G_q q with G_q = 0.12 deg per deg/s (the scenario's gain)
     expected = PILOT.eta_rad - 0.12 * Q_RAD_S
     assert command.surfaces.eta_rad == pytest.approx(expected, abs=1e-6)
-    stats = tracker.stats("B")
-    assert stats.n > 50  # the service code traced the commands to our samples
-    assert 0.0 < stats.p50_s < 0.1
+    assert 0.0 < tracker.stats("B").p50_s < 0.1
     message = lane_b.health.wait_for(
         lambda m: m.name == health_name("B") and m.payload.get("report") is not None, 5.0
     )
@@ -170,12 +185,18 @@ def test_sigstop_silences_the_lane_and_sigcont_resumes_without_a_burst(
     _fly(buses, 0.5, tracker, receiver)
     during = tracker.stats("B").n - settled
     assert supervisor.alive("B") and supervisor.stopped("B")
-    supervisor.resume("B")
-    _fly(buses, 0.5, tracker, receiver)
-    after = tracker.stats("B").n - settled - during
     assert during == 0  # a stopped lane sends nothing new
-    assert after > 30  # it answers again after SIGCONT
+    supervisor.resume("B")
+    assert _fly_until_answered(buses, 30, tracker, receiver) >= 30  # it answers again
     assert receiver.counters()["code_repeat"] == 0
+
+    # the periods of the 0.8 s it was stopped were skipped, not caught up in a burst
+    stopped_periods = 0.75 * load_scenario(SCENARIO).rates.fcc_hz
+
+    def skipped_them(m: MonitorMessage) -> bool:
+        return m.name == health_name("B") and m.payload.get("skipped", 0) >= stopped_periods
+
+    assert lane_b.health.wait_for(skipped_them, 5.0) is not None
 
 
 def test_sigkill_and_parent_death_leave_no_process(
