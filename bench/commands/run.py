@@ -38,6 +38,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-zenoh", action="store_true", help="do not publish on zenoh")
     parser.add_argument("--no-mavlink", action="store_true", help="no MAVLink telemetry")
     parser.add_argument("--no-report", action="store_true", help="skip report.html")
+    parser.add_argument(
+        "--no-warm-up",
+        action="store_true",
+        help="start a real-time run cold (by default 0.2 s of it runs first in lockstep on a "
+        "throwaway copy of the rig, so the first cycles do not overrun)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -64,6 +70,7 @@ def run(args: argparse.Namespace) -> int:
         mavlink=False if args.no_mavlink else None,
         progress=not args.json and sys.stderr.isatty(),
         report=not args.no_report,
+        warm_up=not args.no_warm_up,
     )
     outcome = run_scenario(scenario, options)
     summary = outcome.summary

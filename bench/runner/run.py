@@ -4,17 +4,25 @@ The loop is synchronous and single-threaded. In real time each plant cycle waits
 absolute deadline (``LoopTimer``); in lockstep the ``SimClock`` jumps there. Ctrl-C and
 SIGTERM end a run cleanly: everything recorded so far is flushed and the summary says
 ``"interrupted"``.
+
+A real-time run is preceded by a warm-up: a throwaway copy of the rig (lanes inline, no CAN
+logs, no zenoh, telemetry to a socket of its own, rows to a temporary folder) runs
+``WARM_UP_S`` of the scenario in lockstep, so the interpreter has specialised the loop's code
+and the libraries have done their first-call work before the first deadline. Without it the
+first 10-25 cycles of every real-time run overran.
 """
 
 from __future__ import annotations
 
 import gc
 import math
+import socket
+import tempfile
 import time
 from collections import deque
 from collections.abc import Callable, Iterator
 from contextlib import ExitStack, contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import partial
 from pathlib import Path
 from typing import Any
@@ -23,7 +31,7 @@ import numpy as np
 
 from bench.clock import Clock, SimClock, WallClock
 from bench.errors import ScenarioError
-from bench.fcc.config import load_fcc_config
+from bench.fcc.config import FccConfig, load_fcc_config
 from bench.fcc.events import FccEvent
 from bench.paths import configs_dir
 from bench.recording import PercentileStats, RunFolder, RunRecorder, histogram
@@ -37,9 +45,9 @@ from bench.runner.stop_signals import StopRequest, TerminatedError, stop_on_sign
 from bench.runner.vehicle import VehicleLink
 from bench.runner.verdict import judge
 from bench.scenario.model import LaneHosting, RunMode, Scenario
-from links.can.idmap import load_id_map
+from links.can.idmap import IdMap, load_id_map
 from links.zenoh.monitor import MonitorPublisher
-from plant.aircraft import load_aircraft
+from plant.aircraft import Aircraft, load_aircraft
 
 EXIT_PASS = 0
 _MONITOR_TIMING_WINDOW = 1000
@@ -47,6 +55,8 @@ _MONITOR_TIMING_WINDOW = 1000
 _MONITOR_LATENCY_WINDOW = 200
 """Latest latencies per lane the live latency percentiles cover."""
 EXIT_FAIL = 1
+WARM_UP_S = 0.2
+"""Simulated seconds of the lockstep warm-up before a real-time run."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -65,6 +75,7 @@ class RunOptions:
     mavlink: bool | None = None
     progress: bool = False
     report: bool = True
+    warm_up: bool = True
 
 
 @dataclass(slots=True)
@@ -141,6 +152,13 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
         recorder = RunRecorder(folder, row.columns)
         stack.callback(recorder.close)
         can_logs.wait_ready()
+        interrupted = False
+        warm_up_cycles = 0
+        if mode is RunMode.REALTIME and options.warm_up:
+            try:
+                warm_up_cycles = _warm_up(scenario, aircraft, fcc_config, id_map, seed, stop)
+            except (KeyboardInterrupt, TerminatedError):
+                interrupted = True
         stack.enter_context(_setup_frozen())
         loop = _RunLoop(
             rig,
@@ -159,7 +177,10 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
         verdict_override: str | None = None
         wall_start, cpu_start = time.monotonic(), time.process_time()
         try:
-            loop.run()
+            if interrupted:
+                verdict_override = "interrupted"
+            else:
+                loop.run()
         except (KeyboardInterrupt, TerminatedError):
             verdict_override = "interrupted"
         finally:
@@ -168,6 +189,7 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
             loop.finish()
             rig.stop_lanes()  # lane processes exit before the summary records their codes
             summary = _summary(scenario, mode, seed, loop, rig, (wall_time, cpu_time), shadow)
+            summary["timing"]["warm_up_cycles"] = warm_up_cycles
             if verdict_override is not None:
                 summary["verdict"] = verdict_override
             recorder.write_summary(summary)
@@ -180,6 +202,67 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
         build_report(folder.path)
     exit_code = EXIT_PASS if summary["verdict"] == "pass" else EXIT_FAIL
     return RunOutcome(summary, folder.path, exit_code, {"loop": loop})
+
+
+def _warm_up(
+    scenario: Scenario,
+    aircraft: Aircraft,
+    fcc_config: FccConfig,
+    id_map: IdMap,
+    seed: int,
+    stop: StopRequest,
+) -> int:
+    """Run a throwaway copy of the rig ``WARM_UP_S`` in lockstep (see the module docstring);
+    returns the cycles it ran. A stop request ends it as it ends a run."""
+    with (
+        tempfile.TemporaryDirectory(prefix="hilbench-warm-up-") as tmp,
+        ExitStack() as stack,
+    ):
+        clock = SimClock()
+        rig = BenchRig(
+            # in-process only: nothing of the warm-up may reach a real bus or a real FCC
+            replace(
+                scenario,
+                lanes=LaneHosting.INLINE,
+                can=replace(scenario.can, interface="virtual", options={}, lane_options={}),
+            ),
+            aircraft,
+            fcc_config,
+            id_map,
+            clock,
+            seed=seed,
+            hosting=LaneHosting.INLINE,
+            lane_log_dir=Path(tmp),
+        )
+        stack.callback(rig.close)
+        vehicle = None
+        if scenario.mavlink.enabled:
+            sink = stack.enter_context(socket.socket(socket.AF_INET, socket.SOCK_DGRAM))
+            sink.bind(("127.0.0.1", 0))
+            vehicle = VehicleLink(rig, f"udpout:127.0.0.1:{sink.getsockname()[1]}", None)
+            stack.callback(vehicle.close)
+        shadow = NoSasShadow(aircraft, scenario, rig.dt_s) if scenario.compare_without_sas else None
+        row = SignalRow(rig.lanes, with_nosas=shadow is not None)
+        folder = RunFolder.create(scenario.name, out=Path(tmp) / "run")
+        recorder = RunRecorder(folder, row.columns)
+        stack.callback(recorder.close)
+        loop = _RunLoop(
+            rig,
+            clock,
+            recorder,
+            row,
+            WARM_UP_S,
+            RunMode.LOCKSTEP,
+            vehicle,
+            None,
+            shadow,
+            None,
+            None,
+            stop,
+        )
+        loop.run()
+        loop.finish()
+        return loop.completed
 
 
 def _lane_hosting(scenario: Scenario, mode: RunMode) -> LaneHosting:

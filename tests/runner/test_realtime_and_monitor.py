@@ -15,7 +15,8 @@ import can
 import pytest
 
 from bench.paths import configs_dir
-from bench.runner.run import RunOptions, run_scenario
+from bench.recording.readers import read_signals
+from bench.runner.run import WARM_UP_S, RunOptions, run_scenario
 from bench.scenario.loader import load_scenario
 from bench.scenario.model import RunMode
 
@@ -148,3 +149,31 @@ def test_interrupted_run_leaves_a_complete_folder(
     # nor may a frame: lane A's bus carries 10 AHRS and 3 command frames per 5 ms FCC frame
     expected = 13 * 200 * summary["sim_time_s"]
     assert abs(len(frames) - expected) <= 2 * 13, (len(frames), expected)
+
+
+@pytest.mark.realtime
+@pytest.mark.parametrize("warm_up", [True, False])
+def test_the_warm_up_runs_before_a_realtime_run_and_leaves_nothing_in_its_outputs(
+    tmp_path: Path, free_port: Callable[..., int], warm_up: bool
+) -> None:
+    scenario = load_scenario("triplex_pitch_sas")
+    out = tmp_path / "rt"
+    options = RunOptions(
+        mode=RunMode.REALTIME,
+        duration_s=0.5,
+        out=out,
+        zenoh=False,
+        mavlink_url=f"udpout:127.0.0.1:{free_port(socket.SOCK_DGRAM)}",
+        report=False,
+        warm_up=warm_up,
+    )
+    summary = run_scenario(scenario, options).summary
+    expected = round(WARM_UP_S * scenario.rates.plant_hz) if warm_up else 0
+    assert summary["timing"]["warm_up_cycles"] == expected
+    assert summary["timing"]["cycles"] == 500
+    # lane A's bus holds the run's frames only: 10 AHRS frames in each of the 100 FCC
+    # frames, and lane A's 3 command frames
+    assert len(list(can.LogReader(out / "can-A.log"))) == 100 * (10 + 3)
+    times = read_signals(out / "signals.csv").column("t_s")
+    assert times.size == 50
+    assert times[0] == pytest.approx(1.0 / scenario.rates.record_hz)
