@@ -72,6 +72,7 @@ from links.can.bus import open_bus
 from links.can.canaerospace import LaneEncoder
 from links.can.idmap import ID_MAP_FILE_NAME, load_id_map
 from links.can.integrity import LaneReceiver
+from links.percentiles import p50_p99_max
 from links.zenoh.monitor import MonitorPublisher
 from links.zenoh.session import DEFAULT_ENDPOINT
 from plant.aircraft import load_aircraft
@@ -388,9 +389,8 @@ class LaneProcess:
         """p50, p99 and max lateness of the recent cycles, microseconds of wall time."""
         if not self._lateness:
             return {"p50": math.nan, "p99": math.nan, "max": math.nan}
-        values = np.asarray(self._lateness) * 1e6
-        p50, p99 = np.percentile(values, [50.0, 99.0])
-        return {"p50": float(p50), "p99": float(p99), "max": float(values.max())}
+        p50, p99, peak = p50_p99_max(np.asarray(self._lateness) * 1e6)
+        return {"p50": p50, "p99": p99, "max": peak}
 
 
 def run_lane_process(options: LaneProcessOptions, ready: Callable[[str], None]) -> int:

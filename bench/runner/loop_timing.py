@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from bench.clock import Clock
+from links.percentiles import p50_p99_max
 
 IDLE_MARGIN_S = 0.0005
 """An idle task hands the wait back this long before the deadline (the clock's spin)."""
@@ -134,11 +135,11 @@ class LoopTimer:
         recorded = self._lateness_s[start:end] * 1e6
         if recorded.size == 0:
             return TimingStats(0.0, 0.0, 0.0, self._overruns, 0, self._overruns_machine)
-        p50, p99 = np.percentile(recorded, [50.0, 99.0])
+        p50, p99, peak = p50_p99_max(recorded)
         return TimingStats(
-            p50_us=float(p50),
-            p99_us=float(p99),
-            max_us=float(recorded.max()),
+            p50_us=p50,
+            p99_us=p99,
+            max_us=peak,
             overruns=self._overruns,
             cycles=self._cycles,
             overruns_machine=self._overruns_machine,

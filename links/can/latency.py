@@ -17,9 +17,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
 from links.can.canaerospace import CODE_MODULUS
+from links.percentiles import p50_p99_max
 
 
 @dataclass(frozen=True, slots=True)
@@ -95,13 +94,12 @@ class LatencyTracker:
         latencies = ring.latencies if last is None else ring.latencies[-last:]
         if not latencies:
             return LatencyStats(0, math.nan, math.nan, math.nan, ring.unmatched, ring.duplicates)
-        values = np.asarray(latencies)
-        p50, p99 = np.percentile(values, [50.0, 99.0])
+        p50, p99, peak = p50_p99_max(latencies)
         return LatencyStats(
             n=len(latencies),
-            p50_s=float(p50),
-            p99_s=float(p99),
-            max_s=float(values.max()),
+            p50_s=p50,
+            p99_s=p99,
+            max_s=peak,
             unmatched=ring.unmatched,
             duplicates=ring.duplicates,
         )
