@@ -27,15 +27,16 @@ ARCHITECTURES = (("simplex", 1), ("duplex", 2), ("triplex", 3))
 LINEAR_R2 = 0.95
 
 
-def _costs(paths: list[Path], profile: BenchProfile) -> list[float]:
-    """Median CPU seconds per simulated second of each scenario (the bench process's own
-    cost: time the machine gives to others is not in it), the repeats interleaved."""
+def _costs(paths: list[Path], profile: BenchProfile) -> list[tuple[float, float, float]]:
+    """Median, lowest and highest CPU seconds per simulated second of each scenario (the
+    bench process's own cost: time the machine gives to others is not in it), the repeats
+    interleaved; the spread shows how much a busy host moved the CPU itself."""
     runs: list[list[float]] = [[] for _ in paths]
     for _ in range(profile.repeats):
         for path, costs in zip(paths, runs, strict=True):
             summary = run_rig(path, RunMode.LOCKSTEP, profile.scaling_s)
             costs.append(float(summary["cpu_time_s"]) / float(summary["sim_time_s"]))
-    return [finite(statistics.median(costs)) for costs in runs]
+    return [(finite(statistics.median(costs)), min(costs), max(costs)) for costs in runs]
 
 
 def _fit(xs: list[float], ys: list[float]) -> tuple[float, float, float]:
@@ -56,30 +57,32 @@ def measure(profile: BenchProfile) -> list[BenchRow]:
             variant_scenario(folder, f"scale_rate_{rate}", rates={"plant_hz": rate, **SWEEP_RATES})
             for rate in PLANT_RATES
         ]
-        rate_costs = _costs(rate_paths, profile)
-        for rate, cost in zip(PLANT_RATES, rate_costs, strict=True):
+        rate_runs = _costs(rate_paths, profile)
+        for rate, (cost, low, high) in zip(PLANT_RATES, rate_runs, strict=True):
             rows.append(
                 BenchRow(
                     f"scaling: plant {rate} Hz, triplex",
                     "CPU s / sim s",
                     cost,
-                    note="AHRS/FCC 125 Hz",
+                    note=f"AHRS/FCC 125 Hz; repeats {low:.3g}-{high:.3g}",
                 )
             )
         lane_paths = [
             variant_scenario(folder, f"scale_{architecture}", architecture=architecture)
             for architecture, _ in ARCHITECTURES
         ]
-        lane_costs = _costs(lane_paths, profile)
-        for (architecture, lanes), cost in zip(ARCHITECTURES, lane_costs, strict=True):
+        lane_runs = _costs(lane_paths, profile)
+        for (architecture, lanes), (cost, low, high) in zip(ARCHITECTURES, lane_runs, strict=True):
             rows.append(
                 BenchRow(
                     f"scaling: {lanes} lane(s) ({architecture}), 1 kHz",
                     "CPU s / sim s",
                     cost,
-                    note="AHRS/FCC 200 Hz",
+                    note=f"AHRS/FCC 200 Hz; repeats {low:.3g}-{high:.3g}",
                 )
             )
+    rate_costs = [cost for cost, _, _ in rate_runs]
+    lane_costs = [cost for cost, _, _ in lane_runs]
     for label, xs, ys, unit in (
         ("plant rate", [float(r) for r in PLANT_RATES], rate_costs, "Hz"),
         ("lanes", [float(n) for _, n in ARCHITECTURES], lane_costs, "lane"),
