@@ -132,6 +132,9 @@ class ZenohBus(BusABC):
             self.key_expr,
             self._on_sample,
             f"zenoh CAN channel {self.channel_name} ({where})",
+            # its own frames would only be decoded to be dropped, on a zenoh thread that
+            # takes the GIL once a frame: as many callbacks again as the bus sends
+            remote_only=not receive_own_messages,
         )
         self._open = True
         self.channel_info = f"zenoh CAN channel {self.channel_name} ({self.role}, {where})"

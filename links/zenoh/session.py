@@ -246,15 +246,18 @@ def subscribe_synced(
     what: str,
     *,
     sync_key: str | None = None,
+    remote_only: bool = False,
 ) -> None:
     """Subscribe ``callback`` to ``key_expr`` and return once the hub routes it to us
-    (:func:`sync_with_hub` on ``sync_key``, by default ``key_expr``).
+    (:func:`sync_with_hub` on ``sync_key``, by default ``key_expr``). With ``remote_only``
+    the session's own puts are not delivered to ``callback``.
 
     On failure ``session`` is closed (the caller opened it for this) and the
     ``LinkConfigurationError`` starts with ``what``.
     """
     try:
-        session.declare_subscriber(key_expr, callback)
+        origin = zenoh.Locality.REMOTE if remote_only else zenoh.Locality.ANY
+        session.declare_subscriber(key_expr, callback, allowed_origin=origin)
         sync_with_hub(session, sync_key or key_expr)
     except (zenoh.ZError, LinkConfigurationError) as error:
         close_session(session)
