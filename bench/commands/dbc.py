@@ -7,7 +7,6 @@ import sys
 from pathlib import Path
 
 from bench.paths import configs_dir
-from links.can.dbc import stale_dbc_files, write_dbc_files
 from links.can.idmap import ID_MAP_FILE_NAME, load_id_map
 
 HELP = "Regenerate the CAN DBC files from the CANaerospace ID map (--check: fail if stale)."
@@ -30,6 +29,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Write (or with --check compare) one DBC per lane; 0 when up to date or written."""
+    from links.can.dbc import stale_dbc_files, write_dbc_files  # cantools: only when used
+
     path: Path = args.id_map or configs_dir() / "can" / ID_MAP_FILE_NAME
     id_map = load_id_map(path)
     if args.check:

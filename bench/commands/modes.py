@@ -5,12 +5,10 @@ from __future__ import annotations
 import argparse
 import json
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from bench.paths import configs_dir
-from plant.aircraft import load_aircraft
-from plant.modes import Mode, aircraft_modes
-from plant.short_period import short_period_coefficients
+if TYPE_CHECKING:  # python-control and scipy load in run(): ``hilbench --help`` stays quick
+    from plant.modes import Mode
 
 HELP = "modal analysis of an aircraft (a TOML path or a shipped name such as combat_seed)"
 
@@ -42,6 +40,11 @@ def _fmt(value: float | None, spec: str = ".3f") -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    from bench.paths import configs_dir
+    from plant.aircraft import load_aircraft
+    from plant.modes import aircraft_modes
+    from plant.short_period import short_period_coefficients
+
     aircraft = load_aircraft(args.aircraft, configs_dir() / "aircraft")
     modes = aircraft_modes(aircraft)
     sp = short_period_coefficients(aircraft)

@@ -5,8 +5,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from bench.report import build_report
-
 HELP = "(Re)build report.html and its PNG plots from a run folder."
 
 
@@ -17,6 +15,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Build the report and print its path; a missing folder is bad input (exit 2)."""
+    from bench.report import build_report  # matplotlib: loaded only to build a report
+
     report = build_report(args.run_dir)
     print(report)
     return 0
