@@ -9,6 +9,8 @@ from typing import TypedDict
 import numpy as np
 from numpy.typing import NDArray
 
+from links.percentiles import p50_p99_max
+
 DEFAULT_HISTOGRAM_BINS = 50
 
 Samples = Sequence[float] | NDArray[np.floating]
@@ -55,8 +57,8 @@ class PercentileStats:
         finite = _finite(values)
         if finite.size == 0:
             return cls(p50=None, p99=None, max=None, n=0)
-        p50, p99 = np.percentile(finite, [50.0, 99.0])
-        return cls(p50=float(p50), p99=float(p99), max=float(finite.max()), n=int(finite.size))
+        p50, p99, peak = p50_p99_max(finite)
+        return cls(p50=p50, p99=p99, max=peak, n=int(finite.size))
 
     def to_dict(self) -> PercentileDict:
         """The ``{p50, p99, max, n}`` dict for ``summary.json``."""
