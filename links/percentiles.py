@@ -1,4 +1,4 @@
-"""p50, p99 and max of the short windows that live monitors read, from one sort.
+"""p50, p99 and max from one sort: what the live monitors and the run summaries report.
 
 ``np.percentile`` spends most of its time in Python-level bookkeeping: about 40 us for a
 window of a thousand values when its code is hot, 300-400 us when it runs once every hundred
