@@ -27,7 +27,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=int,
         metavar="N",
         help="pairs of real-time runs (rig, bare loop, alternating) the lateness medians are "
-        "taken over (default: 2, --quick 1); more make them steadier on a noisy machine",
+        "taken over (default: 3, --quick 1); more make them steadier on a noisy machine",
     )
 
 
