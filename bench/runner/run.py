@@ -152,13 +152,13 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
         recorder = RunRecorder(folder, row.columns)
         stack.callback(recorder.close)
         can_logs.wait_ready()
-        interrupted = False
+        verdict_override: str | None = None
         warm_up_cycles = 0
         if mode is RunMode.REALTIME and options.warm_up:
             try:
                 warm_up_cycles = _warm_up(scenario, aircraft, fcc_config, id_map, seed, stop)
             except (KeyboardInterrupt, TerminatedError):
-                interrupted = True
+                verdict_override = "interrupted"  # the run's loop does not start
         stack.enter_context(_setup_frozen())
         loop = _RunLoop(
             rig,
@@ -174,12 +174,9 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
             can_logs,
             stop,
         )
-        verdict_override: str | None = None
         wall_start, cpu_start = time.monotonic(), time.process_time()
         try:
-            if interrupted:
-                verdict_override = "interrupted"
-            else:
+            if verdict_override is None:
                 loop.run()
         except (KeyboardInterrupt, TerminatedError):
             verdict_override = "interrupted"
