@@ -158,16 +158,14 @@ class ZenohBus(BusABC):
         return session, role, where
 
     def _on_sample(self, sample: zenoh.Sample) -> None:
-        """zenoh callback thread: decode, drop own frames unless asked, enqueue."""
+        """zenoh callback thread: decode, mark own frames (they come only when asked for:
+        otherwise the subscription is to remote samples only), enqueue."""
         try:
             sender, msg = decode_frame(sample.payload.to_bytes(), self.channel_name)
         except FrameError:
             self.rx_errors += 1
             return
-        own = sender == self._sender
-        if own and not self.receive_own_messages:
-            return
-        msg.is_rx = not own
+        msg.is_rx = sender != self._sender
         while True:
             try:
                 self._queue.put_nowait(msg)
