@@ -134,23 +134,25 @@ def fcc_step_times(count: int) -> list[float]:
     return times
 
 
-def multicast_round_trips(count: int) -> list[float]:
-    """Raw two-process round trips (us) over ``udp_multicast`` inside a fresh namespace."""
+def _in_namespace(module: str, count: int) -> Any:
+    """Run ``python -m module count`` in a fresh multicast namespace; its JSON output."""
     with multicast_namespace(f"hilbench-bench-{os.getpid()}") as ns:
-        command = [
-            "ip",
-            "netns",
-            "exec",
-            ns,
-            sys.executable,
-            "-m",
-            "bench.benchmarks.multicast_pingpong",
-            str(count),
-        ]
+        command = ["ip", "netns", "exec", ns, sys.executable, "-m", module, str(count)]
         result = subprocess.run(command, capture_output=True, text=True, timeout=120, check=False)
     if result.returncode != 0:
-        raise NetnsUnavailableError(f"multicast ping-pong failed: {result.stderr.strip()[-300:]}")
-    values: list[float] = json.loads(result.stdout)
+        raise NetnsUnavailableError(f"{module} failed: {result.stderr.strip()[-300:]}")
+    return json.loads(result.stdout)
+
+
+def multicast_round_trips(count: int) -> list[float]:
+    """Raw two-process round trips (us) over ``udp_multicast`` inside a fresh namespace."""
+    values: list[float] = _in_namespace("bench.benchmarks.multicast_pingpong", count)
+    return values
+
+
+def multicast_frame_exchanges(count: int) -> dict[str, list[float]]:
+    """Per lane, raw four-process round trips (us) of the rig's traffic (``multicast_exchange``)."""
+    values: dict[str, list[float]] = _in_namespace("bench.benchmarks.multicast_exchange", count)
     return values
 
 
@@ -169,6 +171,7 @@ def measure(profile: BenchProfile, realtime_summaries: list[dict[str, Any]]) -> 
         for summary in realtime_summaries
     )
     allowed = LATENCY_FACTOR * raw_p50 + fcc_us
+    same_traffic = statistics.median(virtual_frame_exchanges(profile.pingpong_count))
     rows = [
         BenchRow(
             "latency AHRS->command p50, in process (virtual)",
@@ -181,7 +184,8 @@ def measure(profile: BenchProfile, realtime_summaries: list[dict[str, Any]]) -> 
             "summary latency_us of the real-time run, median over lanes; lane i computes "
             "at cycle 1+i of the 5-cycle FCC frame (the staggered schedule that keeps each "
             "1 ms cycle short), so 1-3 ms of it is schedule, not transport or compute; "
-            f"per lane p50 minus that offset: {_beyond_schedule(realtime_summaries)}",
+            f"per lane p50 minus that offset: {_beyond_schedule(realtime_summaries)}; "
+            f"{_traffic_note(same_traffic, allowed, 'virtual')}",
         ),
         BenchRow(
             "latency AHRS->command p99, in process (virtual)",
@@ -191,9 +195,9 @@ def measure(profile: BenchProfile, realtime_summaries: list[dict[str, Any]]) -> 
             "raw ping-pong p99",
         ),
         BenchRow("FCC lane compute (FccLane.step)", "us", finite(fcc_us)),
-        _same_cycle(profile),
+        _same_cycle(profile, same_traffic),
     ]
-    rows.append(_across_processes(profile, fcc_us))
+    rows.extend(_across_processes(profile, fcc_us))
     return rows
 
 
@@ -210,13 +214,22 @@ def _beyond_schedule(summaries: list[dict[str, Any]]) -> str:
     return ", ".join(parts) + " us"
 
 
-def _same_cycle(profile: BenchProfile) -> BenchRow:
+def _traffic_note(same_traffic_us: float, allowed_us: float, interface: str) -> str:
+    """Whether the raw transport alone, carrying the rig's traffic, fits the target."""
+    verdict = "above" if same_traffic_us > allowed_us else "within"
+    return (
+        f"the rig's traffic alone on raw {interface} (30 AHRS frames out, 3 command frames "
+        f"back per lane, no bench code) takes {same_traffic_us:.0f} us, {verdict} the "
+        f"{allowed_us:.0f} us the target allows"
+    )
+
+
+def _same_cycle(profile: BenchProfile, raw: float) -> BenchRow:
     """The default scenario with the plant at the FCC rate (everything in one cycle)."""
     with tempfile.TemporaryDirectory(prefix="hilbench-bench-latency-") as tmp:
         path = variant_scenario(Path(tmp), "bench_same_cycle", rates={"plant_hz": 200})
         summary = run_rig(path, RunMode.REALTIME, profile.process_lanes_s)
     lanes = [float(lane["p50"]) for lane in summary["latency_us"].values() if lane["n"]]
-    raw = statistics.median(virtual_frame_exchanges(profile.pingpong_count))
     bench_p50 = statistics.median(lanes) if lanes else math.nan
     return BenchRow(
         "latency AHRS->command p50, FCC in the AHRS cycle (plant 200 Hz)",
@@ -231,21 +244,31 @@ def _same_cycle(profile: BenchProfile) -> BenchRow:
     )
 
 
-def _across_processes(profile: BenchProfile, fcc_us: float) -> BenchRow:
-    """The process-lane bench over udp_multicast against the raw two-process round trip."""
+def _across_processes(profile: BenchProfile, fcc_us: float) -> list[BenchRow]:
+    """The process-lane bench over udp_multicast against the raw two-process round trip,
+    and against the rig's own traffic between four raw processes."""
     name = "latency across processes (udp_multicast, netns)"
+    same_name = "latency across processes vs the same traffic raw (udp_multicast)"
     try:
         multicast = multicast_round_trips(profile.pingpong_count)
     except NetnsUnavailableError as error:
         reason = "no ip netns" if "no ip netns" in str(error) else str(error)
-        return skipped(name, "us", reason)
+        return [skipped(name, "us", reason), skipped(same_name, "us", reason)]
+    exchange_error = ""
+    try:
+        exchange = multicast_frame_exchanges(profile.pingpong_count)
+    except NetnsUnavailableError as error:
+        exchange = {}
+        exchange_error = " ".join(str(error).split())
     try:
         summary = multicast_lane_run(profile.process_lanes_s)
     except BenchError as error:
-        return skipped(name, "us", "process-lane run failed: " + " ".join(str(error).split()))
+        reason = "process-lane run failed: " + " ".join(str(error).split())
+        return [skipped(name, "us", reason), skipped(same_name, "us", reason)]
     lanes = {lane: stats for lane, stats in summary["latency_us"].items() if stats["n"]}
     if not lanes:
-        return skipped(name, "us", "process-lane run received no commands")
+        reason = "process-lane run received no commands"
+        return [skipped(name, "us", reason), skipped(same_name, "us", reason)]
     raw_p50 = float(np.percentile(multicast, 50.0))
     bench_p50 = statistics.median(float(stats["p50"]) for stats in lanes.values())
     bench_p99 = max(float(stats["p99"]) for stats in lanes.values())
@@ -253,7 +276,29 @@ def _across_processes(profile: BenchProfile, fcc_us: float) -> BenchRow:
     plant_hz = load_scenario(PROCESS_SCENARIO).rates.plant_hz
     per_lane = ", ".join(f"{lane} {float(stats['p50']):.0f}" for lane, stats in lanes.items())
     verdict = "" if summary["verdict"] == "pass" else f"; run verdict {summary['verdict']}"
-    return BenchRow(
+    if exchange:
+        same_traffic = statistics.median(statistics.median(times) for times in exchange.values())
+        traffic = "; " + _traffic_note(same_traffic, allowed, "udp_multicast")
+        same_row = BenchRow(
+            same_name,
+            "us",
+            finite(bench_p50),
+            finite(same_traffic),
+            "raw 4-process exchange p50",
+            note=(
+                "baseline: a raw bench-side process sends 10 frames on each lane's bus, "
+                "three raw lane processes each read all 30 and answer 3 on their own bus; "
+                "p50 median over lanes ("
+                + ", ".join(
+                    f"{lane} {statistics.median(times):.0f}" for lane, times in exchange.items()
+                )
+                + " us); back to back, no bench code"
+            ),
+        )
+    else:
+        traffic = ""
+        same_row = skipped(same_name, "us", f"raw exchange failed: {exchange_error}")
+    main_row = BenchRow(
         name,
         "us",
         finite(bench_p50),
@@ -263,7 +308,7 @@ def _across_processes(profile: BenchProfile, fcc_us: float) -> BenchRow:
         bench_p50 <= allowed,
         f"p50 median over lanes ({per_lane}), p99 {finite(bench_p99):.0f} us (worst lane); "
         f"{profile.process_lanes_s:g} s run of {PROCESS_SCENARIO} on udp_multicast, no faults; "
-        f"lanes step on their inputs' arrival; each sample is 30 frames to three processes "
-        f"(about 20 us a frame to receive) on 2 cores shared by 4 processes; the bench "
-        f"waits for the commands between its {1e3 / plant_hz:g} ms cycles{verdict}",
+        f"lanes step on their inputs' arrival; 2 cores shared by 4 processes; the bench "
+        f"waits for the commands between its {1e3 / plant_hz:g} ms cycles{verdict}{traffic}",
     )
+    return [main_row, same_row]

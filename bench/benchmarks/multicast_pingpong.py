@@ -25,7 +25,8 @@ TIMEOUT_S = 2.0
 WARMUP = 20
 
 
-def _free_udp_port() -> int:
+def free_udp_port() -> int:
+    """A UDP port free on 127.0.0.1 now (the multicast buses bind it on every address)."""
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
         sock.bind(("127.0.0.1", 0))
         return int(sock.getsockname()[1])
@@ -59,7 +60,7 @@ def _echo(port: int, count: int, ready: multiprocessing.synchronize.Event) -> No
 
 def round_trips(count: int) -> list[float]:
     """``count`` ping-pong round trips (us) to a forked echo process."""
-    port = _free_udp_port()
+    port = free_udp_port()
     context = multiprocessing.get_context("fork")
     ready = context.Event()
     echo = context.Process(target=_echo, args=(port, count + WARMUP, ready), daemon=True)

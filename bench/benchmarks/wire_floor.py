@@ -1,0 +1,99 @@
+"""The default scenario's CAN traffic with the bench's codecs and nothing else.
+
+Per FCC frame (200 per simulated second) the three AHRS samples are encoded and sent on
+their lanes' ``virtual`` buses, the FCC side drains the three buses, each of the three
+lanes checks every frame in its own receivers (as the rig's inline lanes do: a lane
+decodes the whole of its group), each lane encodes and sends its surface command, and the
+bench reads the nine command frames back into its receivers. No plant, no AHRS model, no
+control law, no log: the speed this loop reaches is the most any bench can reach that
+moves this traffic through these codecs and this transport, so a target above it cannot be
+met by work on the rest.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+import can
+import numpy as np
+
+from bench.benchmarks.synthetic import synthetic_sample
+from bench.paths import configs_dir
+from links.can.canaerospace import LaneEncoder
+from links.can.idmap import load_id_map
+from links.can.integrity import LaneReceiver
+from links.messages import SurfaceCommand
+from plant.state import Surfaces
+
+LANES = ("A", "B", "C")
+FCC_HZ = 200
+
+
+def wire_only_speed(sim_s: float) -> tuple[float, float]:
+    """Simulated seconds per wall second and frames/s (bench-counted) of the wire alone.
+
+    Frames are counted as the rig counts them: those the bench sends (AHRS) plus those it
+    receives (commands), so the rate compares with the rig's frame rate row.
+    """
+    id_map = load_id_map(configs_dir() / "can" / "canaerospace.toml")
+    frames_per_run = round(sim_s * FCC_HZ)
+    rng = np.random.default_rng(3)
+    samples = [
+        {lane: synthetic_sample(lane, seq, rng) for lane in LANES} for seq in range(frames_per_run)
+    ]
+    tag = f"hilbench-bench-wire-{os.getpid()}"
+    bench_buses = {lane: can.Bus(interface="virtual", channel=f"{tag}-{lane}") for lane in LANES}
+    fcc_buses = {lane: can.Bus(interface="virtual", channel=f"{tag}-{lane}") for lane in LANES}
+    ahrs_encoders = {lane: LaneEncoder(id_map, lane) for lane in LANES}
+    command_encoders = {lane: LaneEncoder(id_map, lane) for lane in LANES}
+    lane_receivers = {
+        fcc: {sensor: LaneReceiver(id_map, sensor) for sensor in LANES} for fcc in LANES
+    }
+    bench_receivers = {lane: LaneReceiver(id_map, lane) for lane in LANES}
+    surfaces = Surfaces(0.01, 0.0, 0.0)
+    sent = dict.fromkeys(LANES, 0)
+    answered = dict.fromkeys(LANES, 0)
+    counted = 0
+    try:
+        start = time.perf_counter()
+        for seq, frame_samples in enumerate(samples):
+            now = seq / FCC_HZ
+            for lane, bus in bench_buses.items():
+                for frame in ahrs_encoders[lane].encode_ahrs(frame_samples[lane], now):
+                    bus.send(frame)
+                    sent[lane] += 1
+                    counted += 1
+            pending: dict[str, list[can.Message]] = {lane: [] for lane in LANES}
+            for lane, bus in fcc_buses.items():
+                while (message := bus.recv(0.0)) is not None:
+                    pending[lane].append(message)
+            for fcc in LANES:
+                for sensor, receiver in lane_receivers[fcc].items():
+                    for message in pending[sensor]:
+                        receiver.feed(message, now)
+                command = SurfaceCommand(fcc, seq, now, surfaces)
+                for frame in command_encoders[fcc].encode_command(command, now):
+                    fcc_buses[fcc].send(frame)
+                    answered[fcc] += 1
+            for lane, bus in bench_buses.items():
+                receiver = bench_receivers[lane]
+                while (message := bus.recv(0.0)) is not None:
+                    receiver.feed(message, now)
+                    counted += 1
+        wall = time.perf_counter() - start
+    finally:
+        for bus in [*bench_buses.values(), *fcc_buses.values()]:
+            bus.shutdown()
+    for fcc, receivers in lane_receivers.items():
+        for sensor, receiver in receivers.items():
+            _check_accepted(f"lane {fcc}, AHRS {sensor}", receiver, sent[sensor])
+    for lane, receiver in bench_receivers.items():
+        _check_accepted(f"bench, commands of lane {lane}", receiver, answered[lane])
+    return sim_s / wall, counted / wall
+
+
+def _check_accepted(where: str, receiver: LaneReceiver, expected: int) -> None:
+    """The receiver accepted every frame sent to it: the loop measured real decoding."""
+    if receiver.accepted != expected:
+        raise RuntimeError(f"wire floor, {where}: {receiver.accepted} of {expected} accepted")
