@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from operator import attrgetter
 
 from bench.fcc.architecture import Architecture
 from bench.fcc.config import SENSOR_SIGNALS, FccConfig
@@ -15,6 +16,9 @@ from bench.fcc.monitors import MonitorReport, SensorMonitor
 from bench.fcc.voting import VoteResult
 from links.messages import SurfaceCommand
 from plant.state import AhrsSample, Surfaces
+
+_READ_SIGNAL = tuple((signal, attrgetter(signal)) for signal in SENSOR_SIGNALS)
+"""Each voted signal with the getter of its value from an ``AhrsSample``."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -59,9 +63,10 @@ class FccLane:
         own = samples.get(self.name)
         if own is not None:
             self._last_own_seq = own.seq
+        offered = [(lane, samples.get(lane)) for lane in self.group]
         values = {
-            signal: {lane: _signal(samples.get(lane), signal) for lane in self.group}
-            for signal in SENSOR_SIGNALS
+            signal: {lane: None if sample is None else read(sample) for lane, sample in offered}
+            for signal, read in _READ_SIGNAL
         }
         votes, report = self.monitor.update(values)
         p, q, r = (votes[signal].voted for signal in SENSOR_SIGNALS)
@@ -70,10 +75,3 @@ class FccLane:
         laws = self.laws.update(p, q, r, pilot, qbar_pa)
         command = SurfaceCommand(self.name, self._last_own_seq, t_s, laws.surfaces)
         return LaneOutput(self.name, command, votes, report, laws)
-
-
-def _signal(sample: AhrsSample | None, signal: str) -> float | None:
-    if sample is None:
-        return None
-    value: float = getattr(sample, signal)
-    return value

@@ -100,18 +100,22 @@ class _CrossCompare:
         failures: list[Failure],
     ) -> VoteResult:
         """Vote ``signal`` over the unfailed lanes and count this step's miscompares."""
-        excluded = frozenset(self.failed)
-        result = vote(signal, values, excluded)
-        active = [lane for lane in self.lanes if lane not in excluded]
-        tick = self._counters.tick
+        failed = self.failed
+        result = vote(signal, values, frozenset(failed))
+        counts = self._counters.counts
         missing_key = self._missing_keys.get(signal)
         if missing_key is None:
             missing_key = self._missing_keys[signal] = f"{signal}:missing"
-        for lane in active:
-            count = tick((lane, missing_key), values.get(lane) is None)
-            if count:
+        present: list[str] = []
+        for lane in [lane for lane in self.lanes if lane not in failed]:
+            key = (lane, missing_key)
+            if values.get(lane) is None:
+                count = counts[key] = counts.get(key, 0) + 1
                 self._judge(lane, signal, count, "no data", suspects, failures)
-        present = [lane for lane in active if values.get(lane) is not None]
+            else:
+                counts[key] = 0
+                present.append(lane)
+        tick = self._counters.tick
         voted = result.voted
         if len(present) >= 3 and voted is not None:
             for lane in present:

@@ -43,13 +43,14 @@ def vote(
     signal: str, values: Mapping[str, float | None], excluded: frozenset[str] = frozenset()
 ) -> VoteResult:
     """Vote ``signal`` over the lanes in ``values`` that are present and not ``excluded``."""
-    used = tuple(
-        lane for lane, value in values.items() if value is not None and lane not in excluded
-    )
-    numbers = [value for lane, value in values.items() if value is not None and lane in used]
+    used: list[str] = []
+    numbers: list[float] = []
+    for lane, value in values.items():
+        if value is not None and lane not in excluded:
+            used.append(lane)
+            numbers.append(value)
+    offered = MappingProxyType(dict(values))
     if not numbers:
-        return VoteResult(signal, None, 0.0, (), MappingProxyType(dict(values)))
+        return VoteResult(signal, None, 0.0, (), offered)
     voted = mid_value(numbers) if len(numbers) != 2 else 0.5 * (numbers[0] + numbers[1])
-    return VoteResult(
-        signal, voted, max(numbers) - min(numbers), used, MappingProxyType(dict(values))
-    )
+    return VoteResult(signal, voted, max(numbers) - min(numbers), tuple(used), offered)
