@@ -10,11 +10,13 @@ floor under the rig's own.
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 from bench.benchmarks.rig_runs import DEFAULT_SCENARIO
 from bench.fcc.config import load_fcc_config
 from bench.fcc.lane import FccLane
 from bench.paths import configs_dir
+from bench.runner.rig import SEA_LEVEL_DENSITY_KG_M3
 from bench.scenario.loader import load_scenario
 from bench.scenario.pilot_inputs import pilot_surfaces
 from plant.actuator import Actuator
@@ -22,8 +24,6 @@ from plant.ahrs import AhrsLane
 from plant.aircraft import load_aircraft
 from plant.aircraft_plant import AircraftPlant
 from plant.state import AhrsSample, Surfaces
-
-SEA_LEVEL_DENSITY_KG_M3 = 1.225
 
 
 def models_only_ms_per_sim_s(sim_s: float) -> float:
@@ -38,7 +38,8 @@ def models_only_ms_per_sim_s(sim_s: float) -> float:
     lanes = config.redundancy.architecture.lanes
     plant = AircraftPlant(aircraft, dt_s)
     eta, xi, zeta = (Actuator(aircraft.actuators[axis]) for axis in ("eta", "xi", "zeta"))
-    ahrs = {lane: AhrsLane(lane, scenario.ahrs, seed=index) for index, lane in enumerate(lanes)}
+    ahrs_config = replace(scenario.ahrs, sample_rate_hz=rates.ahrs_hz)  # as the rig does
+    ahrs = {lane: AhrsLane(lane, ahrs_config, seed=index) for index, lane in enumerate(lanes)}
     fcc = {lane: FccLane(lane, config, 1.0 / rates.fcc_hz) for lane in lanes}
     rho = aircraft.trim.rho_kg_m3 or SEA_LEVEL_DENSITY_KG_M3
     qbar_pa = 0.5 * rho * aircraft.trim.U0_m_s**2
