@@ -96,7 +96,8 @@ def _print_summary(summary: dict[str, object], folder: Path) -> None:
     assert isinstance(criteria, list)
     for criterion in criteria:
         mark = "ok  " if criterion["passed"] else "FAIL"
-        line = f"  [{mark}] {criterion['name']}: {criterion['value']} (limit {criterion['limit']})"
+        value, limit = _shown(criterion["value"]), _shown(criterion["limit"])
+        line = f"  [{mark}] {criterion['name']}: {value} (limit {limit})"
         if "note" in criterion:
             line += f": {criterion['note']}"
         print(line)
@@ -105,3 +106,11 @@ def _print_summary(summary: dict[str, object], folder: Path) -> None:
     for event in events:
         print(f"  t={event['t_s']:.3f} s {event['kind']} {event['lane']} {event['reason']}")
     print(f"  run folder: {folder}")
+
+
+def _shown(value: object) -> str:
+    """A criterion's figure for the terminal: four significant digits (``summary.json``
+    keeps every digit)."""
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    return str(value)

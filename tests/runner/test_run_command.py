@@ -55,6 +55,19 @@ def test_a_run_too_short_for_its_damping_window_says_how_long_to_run(
     assert damping["value"] is None and "run at least 6.5 s" in damping["note"]
 
 
+def test_the_terminal_shows_criteria_to_four_digits_and_the_summary_keeps_them_all(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    argv = ["run", "--lockstep", "--out", str(tmp_path / "run"), "--no-zenoh", "--no-mavlink"]
+    assert main([*argv, "--no-report", "--duration", "7"]) == 0
+    line = next(line for line in capsys.readouterr().out.splitlines() if "min_damping" in line)
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    damping = next(c for c in summary["criteria"] if c["name"] == "min_damping")
+    assert isinstance(damping["value"], float)
+    assert f"min_damping: {damping['value']:.4g} (limit 0.3)" in line
+    assert repr(damping["value"]) not in line  # the full float has more than four digits
+
+
 def test_bad_scenario_exits_2_naming_file_and_key(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
