@@ -9,7 +9,7 @@ from pathlib import Path
 from bench.paths import configs_dir
 from links.can.idmap import ID_MAP_FILE_NAME, load_id_map
 
-HELP = "Regenerate the CAN DBC files from the CANaerospace ID map (--check: fail if stale)."
+HELP = "regenerate the CAN DBC files from the CANaerospace ID map (--check: fail if stale)"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -7,6 +7,8 @@ import json
 import math
 from typing import TYPE_CHECKING, Any
 
+from bench.paths import configs_dir
+
 if TYPE_CHECKING:  # python-control and scipy load in run(): ``hilbench --help`` stays quick
     from plant.modes import Mode
 
@@ -14,7 +16,11 @@ HELP = "modal analysis of an aircraft (a TOML path or a shipped name such as com
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("aircraft", help="aircraft TOML file, or a name in configs/aircraft/")
+    shipped = sorted(path.stem for path in (configs_dir() / "aircraft").glob("*.toml"))
+    parser.add_argument(
+        "aircraft",
+        help=f"aircraft TOML file, or a shipped name: {', '.join(shipped)}",
+    )
     parser.add_argument("--json", action="store_true", help="one JSON object on stdout")
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-HELP = "(Re)build report.html and its PNG plots from a run folder."
+HELP = "(re)build report.html and its PNG plots from a run folder"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -5,7 +5,10 @@ from __future__ import annotations
 import subprocess
 import sys
 
-from bench.cli import command_names
+import pytest
+
+from bench.cli import command_names, main
+from bench.paths import configs_dir
 
 HEAVY = ("control", "scipy", "matplotlib", "cantools")
 
@@ -26,3 +29,11 @@ def test_top_level_help_lists_every_command_and_loads_no_heavy_library() -> None
     for name in command_names():
         assert name in result.stdout
     assert "LOADED []" in result.stdout
+
+
+def test_modes_help_names_every_shipped_aircraft(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        main(["modes", "--help"])
+    shown = " ".join(capsys.readouterr().out.split())
+    names = sorted(path.stem for path in (configs_dir() / "aircraft").glob("*.toml"))
+    assert names and ", ".join(names) in shown
