@@ -7,21 +7,31 @@ import json
 import sys
 from pathlib import Path
 
+from bench.paths import configs_dir
+
 HELP = "run a scenario (default: triplex_pitch_sas) in lockstep or real time and judge it"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``hilbench run``."""
+    shipped = sorted(path.stem for path in (configs_dir() / "scenarios").glob("*.toml"))
     parser.add_argument(
         "scenario",
         nargs="?",
         default="triplex_pitch_sas",
-        help="scenario TOML path or shipped name (configs/scenarios/NAME.toml); "
-        "default: %(default)s",
+        help=f"scenario TOML path or shipped name: {', '.join(shipped)}; default: %(default)s",
     )
     mode = parser.add_mutually_exclusive_group()
-    mode.add_argument("--lockstep", action="store_true", help="simulated time, as fast as possible")
-    mode.add_argument("--realtime", action="store_true", help="against the wall clock")
+    mode.add_argument(
+        "--lockstep",
+        action="store_true",
+        help="simulated time, as fast as possible (default: the scenario's mode)",
+    )
+    mode.add_argument(
+        "--realtime",
+        action="store_true",
+        help="against the wall clock (default: the scenario's mode)",
+    )
     parser.add_argument("--duration", type=float, metavar="S", help="override the duration (s)")
     parser.add_argument("--seed", type=int, metavar="N", help="override the scenario's seed")
     parser.add_argument(
@@ -30,10 +40,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--overwrite", action="store_true", help="reuse a non-empty --out folder")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     parser.add_argument(
-        "--mavlink-url", metavar="URL", help="MAVLink telemetry endpoint (pymavlink string)"
+        "--mavlink-url",
+        metavar="URL",
+        help="MAVLink telemetry endpoint, a pymavlink string (default: the scenario's "
+        "[links.mavlink] telemetry_url, else udpout:127.0.0.1:14550)",
     )
     parser.add_argument(
-        "--zenoh-endpoint", metavar="EP", help="zenoh endpoint of the monitor (tcp/HOST:PORT)"
+        "--zenoh-endpoint",
+        metavar="EP",
+        help="zenoh endpoint the monitor listens on, tcp/HOST:PORT (default: the scenario's "
+        "[links.zenoh] listen, else tcp/127.0.0.1:7447)",
     )
     parser.add_argument("--no-zenoh", action="store_true", help="do not publish on zenoh")
     parser.add_argument("--no-mavlink", action="store_true", help="no MAVLink telemetry")

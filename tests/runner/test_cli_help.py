@@ -31,9 +31,12 @@ def test_top_level_help_lists_every_command_and_loads_no_heavy_library() -> None
     assert "LOADED []" in result.stdout
 
 
-def test_modes_help_names_every_shipped_aircraft(capsys: pytest.CaptureFixture[str]) -> None:
+@pytest.mark.parametrize(("command", "folder"), [("modes", "aircraft"), ("run", "scenarios")])
+def test_help_names_every_shipped_config(
+    command: str, folder: str, capsys: pytest.CaptureFixture[str]
+) -> None:
     with pytest.raises(SystemExit):
-        main(["modes", "--help"])
+        main([command, "--help"])
     shown = " ".join(capsys.readouterr().out.split())
-    names = sorted(path.stem for path in (configs_dir() / "aircraft").glob("*.toml"))
+    names = sorted(path.stem for path in (configs_dir() / folder).glob("*.toml"))
     assert names and ", ".join(names) in shown
