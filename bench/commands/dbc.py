@@ -18,6 +18,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--id-map",
         type=Path,
         default=None,
+        metavar="FILE",
         help=f"ID map TOML (default: configs/can/{ID_MAP_FILE_NAME}); DBCs are written beside it",
     )
     parser.add_argument(

@@ -22,7 +22,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="zenoh hub of the bench: health reports and zenoh CAN buses (default %(default)s)",
     )
     parser.add_argument(
-        "--channel-suffix", default="", help="per-run suffix of the software bus channels"
+        "--channel-suffix",
+        default="",
+        metavar="SUFFIX",
+        help="per-run suffix of the software bus channels",
     )
     parser.add_argument(
         "--clock-rate",
