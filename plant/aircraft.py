@@ -135,12 +135,17 @@ def default_aircraft_dir() -> Path:
     return base / "aircraft"
 
 
+def _is_name(source: str | Path) -> bool:
+    """Whether ``source`` is a bare aircraft name rather than a path."""
+    text = str(source)
+    return not (isinstance(source, Path) or "/" in text or os.sep in text or text.endswith(".toml"))
+
+
 def resolve_aircraft_path(source: str | Path, aircraft_dir: Path | None = None) -> Path:
     """A path as given, or a bare name as ``<aircraft_dir>/<name>.toml``."""
-    text = str(source)
-    if isinstance(source, Path) or "/" in text or os.sep in text or text.endswith(".toml"):
+    if not _is_name(source):
         return Path(source)
-    return (aircraft_dir or default_aircraft_dir()) / f"{text}.toml"
+    return (aircraft_dir or default_aircraft_dir()) / f"{source}.toml"
 
 
 def load_aircraft(source: str | Path, aircraft_dir: Path | None = None) -> Aircraft:
@@ -153,11 +158,21 @@ def load_aircraft(source: str | Path, aircraft_dir: Path | None = None) -> Aircr
     try:
         with path.open("rb") as handle:
             data = tomllib.load(handle)
+    except FileNotFoundError as error:
+        raise AircraftConfigError(path, "<file>", _not_found(source, path)) from error
     except OSError as error:
-        raise AircraftConfigError(path, "(file)", f"cannot read: {error.strerror}") from error
+        raise AircraftConfigError(path, "<file>", f"cannot read: {error.strerror}") from error
     except tomllib.TOMLDecodeError as error:
-        raise AircraftConfigError(path, "(file)", f"invalid TOML: {error}") from error
+        raise AircraftConfigError(path, "<file>", f"invalid TOML: {error}") from error
     return _parse(path, data)
+
+
+def _not_found(source: str | Path, path: Path) -> str:
+    """Why ``path`` is missing: no such file, or no shipped aircraft of that name."""
+    if not _is_name(source):
+        return "file not found"
+    shipped = ", ".join(sorted(p.stem for p in path.parent.glob("*.toml"))) or "none"
+    return f"no aircraft {str(source)!r} in {path.parent} (there: {shipped}; or give a TOML path)"
 
 
 class _Reader:

@@ -10,6 +10,7 @@ import math
 from pathlib import Path
 from typing import Any
 
+from bench.errors import ScenarioError
 from bench.paths import configs_dir
 from bench.scenario.faults import (
     PROCESS_FAULT_KINDS,
@@ -52,11 +53,21 @@ _SIGNAL_SCALE = {
 
 
 def scenario_path(name_or_path: str | Path) -> Path:
-    """A path as given, or a shipped scenario name resolved in ``configs/scenarios``."""
+    """A path as given, or a shipped scenario name resolved in ``configs/scenarios``
+    (``ScenarioError`` listing the shipped names when there is no such one)."""
     candidate = Path(name_or_path)
     if candidate.suffix == ".toml" or candidate.exists() or len(candidate.parts) > 1:
         return candidate
-    return configs_dir() / "scenarios" / f"{candidate}.toml"
+    folder = configs_dir() / "scenarios"
+    path = folder / f"{candidate}.toml"
+    if not path.is_file():
+        shipped = ", ".join(sorted(p.stem for p in folder.glob("*.toml"))) or "none"
+        raise ScenarioError(
+            path,
+            "<file>",
+            f"no scenario {str(candidate)!r} in {folder} (there: {shipped}; or give a TOML path)",
+        )
+    return path
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:

@@ -74,10 +74,18 @@ def test_missing_mass_table(tmp_path: Path) -> None:
 def test_unreadable_toml(tmp_path: Path) -> None:
     path = tmp_path / "broken.toml"
     path.write_text("name = \n[mass\n")
-    with pytest.raises(AircraftConfigError, match=r"broken\.toml: \(file\): invalid TOML"):
+    with pytest.raises(AircraftConfigError, match=r"broken\.toml: <file>: invalid TOML"):
         load_aircraft(path)
-    with pytest.raises(AircraftConfigError, match="cannot read"):
+    with pytest.raises(AircraftConfigError, match=r"absent\.toml: <file>: file not found"):
         load_aircraft(tmp_path / "absent.toml")
+
+
+def test_an_unknown_aircraft_name_lists_the_ones_there(tmp_path: Path) -> None:
+    (tmp_path / "alpha.toml").write_text("")
+    (tmp_path / "beta.toml").write_text("")
+    expected = r"no aircraft 'gamma' in .*\(there: alpha, beta;"
+    with pytest.raises(AircraftConfigError, match=expected):
+        load_aircraft("gamma", tmp_path)
 
 
 def test_modes_json_via_main(capsys: pytest.CaptureFixture[str]) -> None:

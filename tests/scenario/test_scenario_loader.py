@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from bench.errors import ScenarioError
+from bench.paths import configs_dir
 from bench.scenario.faults import FaultKind
 from bench.scenario.loader import load_scenario
 from bench.scenario.model import RunMode
@@ -91,6 +92,15 @@ def test_errors_name_file_and_key(tmp_path: Path, text: str, key: str, fragment:
     assert str(path) in message
     assert f": {key}:" in message
     assert fragment in message
+
+
+def test_an_unknown_scenario_name_lists_the_shipped_ones() -> None:
+    with pytest.raises(ScenarioError) as caught:
+        load_scenario("no_such_scenario")
+    message = str(caught.value)
+    assert "no scenario 'no_such_scenario'" in message
+    for path in (configs_dir() / "scenarios").glob("*.toml"):
+        assert path.stem in message
 
 
 def test_missing_and_invalid_files_are_scenario_errors(tmp_path: Path) -> None:
