@@ -4,7 +4,8 @@ Joins the bench's zenoh hub as a client (connect only, multicast scouting off), 
 it is not up yet, and shows timing, latency, votes, lanes and the latest events. On a terminal
 the view is redrawn in place; otherwise every received message is printed as one line
 ``<key> <json>`` so the output can be piped or logged (connection progress goes to stderr).
-Ctrl-C exits 0; exit 1 when ``--duration`` ends before any bench answered.
+Ctrl-C exits 0; exit 1 when ``--duration`` ends before any bench answered (``--once`` waits
+``ONCE_WAIT_S`` when no duration is given).
 """
 
 from __future__ import annotations
@@ -27,6 +28,8 @@ HELP = "watch a running bench's timing, latency, votes, lanes and events over ze
 _CLEAR = "\x1b[H\x1b[2J"
 _EVENTS_SHOWN = 8
 _RETRY_S = 0.5
+ONCE_WAIT_S = 5.0
+"""How long ``--once`` waits for a bench when no ``--duration`` is given."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -42,7 +45,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--duration", type=float, default=None, metavar="S", help="stop after S seconds"
     )
     parser.add_argument(
-        "--once", action="store_true", help="print the bench's status and latest values, then exit"
+        "--once",
+        action="store_true",
+        help="print the bench's status and latest values, then exit (waits for a bench at "
+        f"most --duration, default {ONCE_WAIT_S:g} s)",
     )
     parser.add_argument(
         "--interval", type=float, default=0.5, metavar="S", help="refresh period (default 0.5)"
@@ -145,7 +151,8 @@ def run(args: argparse.Namespace) -> int:
         raise LinkConfigurationError(f"--interval must be > 0, got {args.interval}")
     endpoints = ZenohEndpoints.join(args.connect)
     start = time.monotonic()
-    deadline = None if args.duration is None else start + args.duration
+    duration = ONCE_WAIT_S if args.once and args.duration is None else args.duration
+    deadline = None if duration is None else start + duration
     # Ctrl-C only sets a flag, from before the first connection attempt on: the loops end and
     # the zenoh session closes cleanly, instead of a KeyboardInterrupt landing inside the
     # library (or between connecting and closing, leaving a session open at exit)

@@ -77,6 +77,17 @@ def test_monitor_without_a_bench_gives_up_after_its_duration(endpoint: str, pyth
     assert f"no bench answered at {endpoint}" in err
 
 
+def test_monitor_once_without_a_bench_gives_up_by_itself(endpoint: str, python: str) -> None:
+    proc = _monitor(python, "--once", "--connect", endpoint)
+    try:
+        _, err = proc.communicate(timeout=30)  # ONCE_WAIT_S, plus start-up
+    finally:
+        proc.kill()
+        proc.wait()
+    assert proc.returncode == 1
+    assert f"no bench answered at {endpoint}" in err
+
+
 def test_ctrl_c_exits_zero(endpoint: str, python: str) -> None:
     with MonitorPublisher("X", endpoint):
         proc = _monitor(python, "--connect", endpoint)
