@@ -156,41 +156,62 @@ def multicast_frame_exchanges(count: int) -> dict[str, list[float]]:
     return values
 
 
+def _median_p50(summaries: list[dict[str, Any]], key: str) -> float:
+    """The median over runs of the median over lanes of each lane's p50 in ``key``."""
+    per_run = [
+        [float(lane["p50"]) for lane in summary.get(key, {}).values() if lane["n"]]
+        for summary in summaries
+    ]
+    medians = [statistics.median(lanes) for lanes in per_run if lanes]
+    return statistics.median(medians) if medians else math.nan
+
+
 def measure(profile: BenchProfile, realtime_summaries: list[dict[str, Any]]) -> list[BenchRow]:
     """In-process latency vs raw virtual RTT, raw multicast RTT, FCC compute time."""
     fcc_us = statistics.median(fcc_step_times(profile.codec_count))
     raw = virtual_round_trips(profile.pingpong_count)
     raw_p50, raw_p99 = (float(v) for v in np.percentile(raw, [50.0, 99.0]))
-    per_run = [
-        [float(lane["p50"]) for lane in summary["latency_us"].values() if lane["n"]]
-        for summary in realtime_summaries
-    ]
-    bench_p50 = statistics.median(statistics.median(lanes) for lanes in per_run if lanes)
-    bench_p99 = statistics.median(
+    applied_p50 = _median_p50(realtime_summaries, "latency_applied_us")
+    received_p50 = _median_p50(realtime_summaries, "latency_us")
+    received_p99 = statistics.median(
         max(float(lane["p99"]) for lane in summary["latency_us"].values())
         for summary in realtime_summaries
     )
     allowed = LATENCY_FACTOR * raw_p50 + fcc_us
     same_traffic = statistics.median(virtual_frame_exchanges(profile.pingpong_count))
+    manager_cycle = _manager_cycle()
+    beyond = _beyond_schedule(realtime_summaries)
     rows = [
         BenchRow(
-            "latency AHRS->command p50, in process (virtual)",
+            "latency AHRS->command applied p50, in process (virtual)",
             "us",
-            finite(bench_p50),
+            finite(applied_p50),
             finite(raw_p50),
             "raw ping-pong",
             f"<= 1.5 x raw + FCC = {allowed:.0f} us",
-            bench_p50 <= allowed,
-            "summary latency_us of the real-time run, median over lanes; lane i computes "
-            "at cycle 1+i of the 5-cycle FCC frame (the staggered schedule that keeps each "
-            "1 ms cycle short), so 1-3 ms of it is schedule, not transport or compute; "
-            f"per lane p50 minus that offset: {_beyond_schedule(realtime_summaries)}; "
+            applied_p50 <= allowed,
+            "summary latency_applied_us of the real-time run, median over lanes: sample sent "
+            "to command taken by the redundancy manager, which runs at cycle "
+            f"{manager_cycle} of the {manager_cycle + 1}-cycle FCC frame; "
             f"{_traffic_note(same_traffic, allowed, 'virtual')}",
         ),
         BenchRow(
-            "latency AHRS->command p99, in process (virtual)",
+            "latency AHRS->command received p50, in process (virtual)",
             "us",
-            finite(bench_p99),
+            finite(received_p50),
+            finite(raw_p50),
+            "raw ping-pong",
+            note=(
+                "summary latency_us, median over lanes: sample sent to command back at the "
+                "bench; lane i computes at cycle 1+i of the FCC frame (the staggered schedule "
+                "that keeps each 1 ms cycle short), so 1-3 ms of it is schedule, not transport "
+                f"or compute; per lane p50 minus that offset: {beyond}"
+            ),
+        ),
+        BenchRow(
+            "latency AHRS->command received p99, in process (virtual)",
+            "us",
+            finite(received_p99),
             finite(raw_p99),
             "raw ping-pong p99",
         ),
@@ -199,6 +220,12 @@ def measure(profile: BenchProfile, realtime_summaries: list[dict[str, Any]]) -> 
     ]
     rows.extend(_across_processes(profile, fcc_us))
     return rows
+
+
+def _manager_cycle() -> int:
+    """The cycle of the default scenario's FCC frame in which the manager applies commands."""
+    rates = load_scenario(DEFAULT_SCENARIO).rates
+    return max(round(rates.plant_hz / rates.fcc_hz) - 1, 0)
 
 
 def _beyond_schedule(summaries: list[dict[str, Any]]) -> str:
@@ -229,17 +256,18 @@ def _same_cycle(profile: BenchProfile, raw: float) -> BenchRow:
     with tempfile.TemporaryDirectory(prefix="hilbench-bench-latency-") as tmp:
         path = variant_scenario(Path(tmp), "bench_same_cycle", rates={"plant_hz": 200})
         summary = run_rig(path, RunMode.REALTIME, profile.process_lanes_s)
-    lanes = [float(lane["p50"]) for lane in summary["latency_us"].values() if lane["n"]]
-    bench_p50 = statistics.median(lanes) if lanes else math.nan
+    bench_p50 = _median_p50([summary], "latency_us")
+    applied_p50 = _median_p50([summary], "latency_applied_us")
     return BenchRow(
-        "latency AHRS->command p50, FCC in the AHRS cycle (plant 200 Hz)",
+        "latency AHRS->command received p50, FCC in the AHRS cycle (plant 200 Hz)",
         "us",
         finite(bench_p50),
         finite(raw),
         "same traffic, raw virtual",
         note=(
             f"{DEFAULT_SCENARIO} with plant_hz = 200, {profile.process_lanes_s:g} s real time; "
-            "baseline: 30 AHRS frames out, each lane sends 3, bench reads 9"
+            "baseline: 30 AHRS frames out, each lane sends 3, bench reads 9; applied by the "
+            f"manager in the same cycle: p50 {applied_p50:.0f} us"
         ),
     )
 
@@ -247,8 +275,8 @@ def _same_cycle(profile: BenchProfile, raw: float) -> BenchRow:
 def _across_processes(profile: BenchProfile, fcc_us: float) -> list[BenchRow]:
     """The process-lane bench over udp_multicast against the raw two-process round trip,
     and against the rig's own traffic between four raw processes."""
-    name = "latency across processes (udp_multicast, netns)"
-    same_name = "latency across processes vs the same traffic raw (udp_multicast)"
+    name = "latency across processes, applied p50 (udp_multicast, netns)"
+    same_name = "latency across processes, received p50 vs the same traffic raw (udp_multicast)"
     try:
         multicast = multicast_round_trips(profile.pingpong_count)
     except NetnsUnavailableError as error:
@@ -272,6 +300,7 @@ def _across_processes(profile: BenchProfile, fcc_us: float) -> list[BenchRow]:
     raw_p50 = float(np.percentile(multicast, 50.0))
     bench_p50 = statistics.median(float(stats["p50"]) for stats in lanes.values())
     bench_p99 = max(float(stats["p99"]) for stats in lanes.values())
+    applied_p50 = _median_p50([summary], "latency_applied_us")
     allowed = LATENCY_FACTOR * raw_p50 + fcc_us
     plant_hz = load_scenario(PROCESS_SCENARIO).rates.plant_hz
     per_lane = ", ".join(f"{lane} {float(stats['p50']):.0f}" for lane, stats in lanes.items())
@@ -301,12 +330,14 @@ def _across_processes(profile: BenchProfile, fcc_us: float) -> list[BenchRow]:
     main_row = BenchRow(
         name,
         "us",
-        finite(bench_p50),
+        finite(applied_p50),
         finite(raw_p50),
         "raw 2-process ping-pong p50",
         f"<= 1.5 x raw + FCC = {allowed:.0f} us",
-        bench_p50 <= allowed,
-        f"p50 median over lanes ({per_lane}), p99 {finite(bench_p99):.0f} us (worst lane); "
+        applied_p50 <= allowed,
+        "summary latency_applied_us, median over lanes (taken by the manager once per FCC "
+        f"frame); received p50 per lane ({per_lane}), p99 {finite(bench_p99):.0f} us "
+        "(worst lane); "
         f"{profile.process_lanes_s:g} s run of {PROCESS_SCENARIO} on udp_multicast, no faults; "
         f"lanes step on their inputs' arrival; 2 cores shared by 4 processes; the bench "
         f"waits for the commands between its {1e3 / plant_hz:g} ms cycles{verdict}{traffic}",

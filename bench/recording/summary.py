@@ -8,13 +8,15 @@ Schema (keys beyond these are kept as they are)::
     sim_time_s    float                     simulated time reached
     wall_time_s   float                     wall time taken
     timing        {"lateness_us": {p50, p99, max[, n]}, "overruns": int}
-    latency_us    {LINK: {p50, p99, max, n}}                 (PercentileStats.to_dict())
+    latency_us    {LINK: {p50, p99, max, n}}   AHRS sample sent to command received
     events        [{t_s, kind, lane, signal, reason, ...}]   (as in events.jsonl)
     transients    [{t_s, event, peak_delta_surface_deg, peak_delta_q_dps, peak_delta_nz_g,
                     within_limits}]
     criteria      [{name, value, limit, passed}]
   optional:
     cpu_time_s    float                     CPU time of the bench process over the loop
+    latency_applied_us  {LINK: {p50, p99, max, n}}   AHRS sample sent to command applied by the
+                  redundancy manager (CAN lanes)
     latency_hist  {LINK: {"bin_edges_us": [e0..eN], "counts": [c1..cN]}}   (stats.histogram())
     comparison    {"label": str, "metrics": {name: number},
                    "series": {"t_s": [...], "<column>": [...]}}   e.g. the run without SAS;
@@ -60,8 +62,9 @@ def check_summary(summary: Mapping[str, Any]) -> None:
     timing = summary["timing"]
     if not isinstance(timing, Mapping) or not {"lateness_us", "overruns"} <= set(timing):
         raise SummaryError("summary timing must hold 'lateness_us' and 'overruns'")
-    if not isinstance(summary["latency_us"], Mapping):
-        raise SummaryError("summary latency_us must map link names to statistics")
+    for key in ("latency_us", "latency_applied_us"):
+        if not isinstance(summary.get(key, {}), Mapping):
+            raise SummaryError(f"summary {key} must map link names to statistics")
     for key in _LIST_KEYS:
         if not isinstance(summary[key], list | tuple):
             raise SummaryError(f"summary {key} must be a list")

@@ -124,16 +124,25 @@ def _timing(data: RunData) -> str:
 
 
 def _latency(data: RunData) -> str:
-    latency = data.section("latency_us")
-    if not isinstance(latency, dict) or not latency:
-        return "<h2>Latency</h2><p>No latency recorded.</p>"
+    points = (
+        ("received", data.section("latency_us")),
+        ("applied", data.section("latency_applied_us")),
+    )
     rows = [
-        [f"<td>{escape(str(link))}</td>"]
+        [f"<td>{escape(str(link))}</td>", f"<td>{point}</td>"]
         + [_cell(stats.get(key)) for key in ("p50", "p99", "max", "n")]
-        for link, stats in sorted(latency.items())
+        for point, section in points
+        if isinstance(section, dict)
+        for link, stats in sorted(section.items())
         if isinstance(stats, dict)
     ]
-    return "<h2>End-to-end latency [µs]</h2>" + _table(["link", "p50", "p99", "max", "n"], rows)
+    if not rows:
+        return "<h2>Latency</h2><p>No latency recorded.</p>"
+    return (
+        "<h2>End-to-end latency [µs]</h2><p>From an AHRS sample sent to the command that answers "
+        "it: received back at the bench, and applied by the redundancy manager.</p>"
+        + _table(["link", "to the command", "p50", "p99", "max", "n"], rows)
+    )
 
 
 def _events(data: RunData) -> str:

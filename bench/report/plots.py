@@ -335,7 +335,7 @@ def plot_latency(data: RunData, path: Path) -> Plot | None:
         ax.grid(True, alpha=0.3)
         ax.legend(loc="upper right", fontsize=8)
     axes[-1].set_xlabel("latency [µs]")
-    return _save(figure, path, "End-to-end latency (AHRS sample to command applied)")
+    return _save(figure, path, "AHRS sample to command latency (sent to back at the bench)")
 
 
 def plot_transients(data: RunData, path: Path) -> Plot | None:

@@ -376,6 +376,10 @@ class BenchRig:
         self._fcc.exchange(now, self.pilot)
         for lane, receiver in self.receivers.items():
             self.commands[lane] = receiver.latest_command(now)
+        applied_at = self.clock.now()  # the manager takes these commands now
+        for lane, command in self.commands.items():
+            if command is not None:
+                self.latency.note_command_applied(lane, command.source_seq, applied_at)
         direct = self._fcc.commands(now)  # an FCC that answers off the buses (MAVLink HIL)
         if direct is not None:
             self.commands.update(direct)

@@ -580,12 +580,15 @@ def _summary(
     wall_time_s, cpu_time_s = times_s
     stats = loop.timer.stats()
     latency: dict[str, Any] = {}
+    applied: dict[str, Any] = {}
     histograms: dict[str, Any] = {}
     for lane in rig.lanes:
         values_us = np.asarray(rig.latency.latencies(lane)) * 1e6
         latency[f"can_{lane}"] = PercentileStats.from_samples(values_us).to_dict()
         if values_us.size:
             histograms[f"can_{lane}"] = histogram(values_us)
+        applied_us = np.asarray(rig.latency.latencies(lane, applied=True)) * 1e6
+        applied[f"can_{lane}"] = PercentileStats.from_samples(applied_us).to_dict()
     sim_time = loop.completed * rig.dt_s
     measured = judge(scenario, loop, rig, shadow)
     return {
@@ -602,6 +605,7 @@ def _summary(
         "realtime_ratio": sim_time / wall_time_s if wall_time_s > 0 else None,
         "timing": stats.to_dict(),
         "latency_us": latency,
+        "latency_applied_us": applied,
         "latency_hist": histograms,
         "events": loop.events,
         "transients": loop.transients,

@@ -38,6 +38,7 @@ def summary_for(events: list[dict[str, Any]], latency_us: np.ndarray) -> dict[st
             "can_A": PercentileStats.from_samples(latency_us).to_dict(),
             "mavlink": PercentileStats.from_samples(2 * latency_us).to_dict(),
         },
+        "latency_applied_us": {"can_A": PercentileStats.from_samples(latency_us + 4000).to_dict()},
         "latency_hist": {"can_A": histogram(latency_us), "mavlink": histogram(2 * latency_us)},
         "events": events,
         "transients": [

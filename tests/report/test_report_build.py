@@ -76,7 +76,9 @@ def test_page_tables_show_verdict_criteria_timing_latency_events(
     assert re.search(r"short_period_damping</td>.*?class=\"ok\">pass", criteria.group(1))
     assert re.search(r"detection_time_s</td>.*?class=\"bad\">FAIL", criteria.group(1))
     assert '<td>overruns</td><td class="num">3</td>' in html
-    assert "<td>can_A</td>" in html and "<td>mavlink</td>" in html
+    assert "<td>can_A</td><td>received</td>" in html and "<td>mavlink</td>" in html
+    assert "<td>can_A</td><td>applied</td>" in html
+    assert "<td>mavlink</td><td>applied</td>" not in html  # only what the summary holds
     assert "fault_injected" in html and "lane_failed" in html
     assert "miscompare &lt;b&gt;&amp;&lt;/b&gt;" in html  # event text is escaped
     assert f"{DETECT_T_S:.4g}" in html

@@ -52,3 +52,19 @@ def test_unknown_duplicate_and_too_old_commands_are_not_counted() -> None:
     stats = tracker.stats("A")
     assert (stats.n, stats.unmatched, stats.duplicates) == (1, 2, 1)
     assert math.isnan(tracker.stats("C").p50_s)
+
+
+def test_application_is_counted_apart_from_arrival_once_per_sample() -> None:
+    tracker = LatencyTracker()
+    tracker.note_sample_sent("A", 300, 10.0)
+    assert tracker.note_command_received("A", 300 % 256, 10.001) == pytest.approx(0.001)
+    assert tracker.note_command_applied("A", 300, 10.004) == pytest.approx(0.004)
+    assert tracker.note_command_applied("A", 300, 10.009) is None  # the same command, reused
+    assert tracker.note_command_applied("A", 301, 10.009) is None  # never sent
+    applied = tracker.stats("A", applied=True)
+    assert (applied.n, applied.duplicates, applied.unmatched) == (1, 1, 1)
+    assert applied.p50_s == pytest.approx(0.004)
+    assert tracker.latencies("A") == [pytest.approx(0.001)]
+    assert tracker.latencies("A", applied=True) == [pytest.approx(0.004)]
+    tracker.note_sample_sent("A", 556, 20.0)  # the slot of 300 again, a new sample
+    assert tracker.note_command_applied("A", 556, 20.002) == pytest.approx(0.002)
