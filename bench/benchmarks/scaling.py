@@ -1,11 +1,13 @@
 """Row 6: lockstep cost per simulated second against plant rate and number of lanes.
 
-Plant-rate sweep (triplex): AHRS and FCC at 125 Hz, telemetry 25, record 50 and monitor
+Plant-rate sweep (triplex): AHRS and FCC at 50 Hz, telemetry 25, record 50 and monitor
 5 Hz for every plant rate, as they must divide it (250 to 2000 Hz), so only the plant rate
-changes. Lane sweep (1 kHz plant, shipped rates): simplex, duplex, triplex. Each repeat runs
-every variant of a sweep in turn (so a noisy stretch of the machine hits them alike) and each
-cost is the median over the repeats. A straight line ``cost = a + b * rate`` is fitted; R^2
-says how linear it is.
+changes. The lanes run slower than in the shipped scenario so that their fixed cost, and the
+machine's noise on it, does not drown the plant's share (at 125 Hz the fit's R^2 moved
+between 0.63 and 0.99 from run to run). Lane sweep (1 kHz plant, shipped rates): simplex,
+duplex, triplex. Each repeat runs every variant of a sweep in turn (so a noisy stretch of
+the machine hits them alike) and each cost is the median over the repeats. A straight line
+``cost = a + b * rate`` is fitted; R^2 says how linear it is.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from bench.benchmarks.rig_runs import run_rig, variant_scenario
 from bench.scenario.model import RunMode
 
 PLANT_RATES = (250, 500, 1000, 2000)
-SWEEP_RATES = {"ahrs_hz": 125, "fcc_hz": 125, "telemetry_hz": 25, "record_hz": 50, "monitor_hz": 5}
+SWEEP_RATES = {"ahrs_hz": 50, "fcc_hz": 50, "telemetry_hz": 25, "record_hz": 50, "monitor_hz": 5}
 ARCHITECTURES = (("simplex", 1), ("duplex", 2), ("triplex", 3))
 LINEAR_R2 = 0.95
 
@@ -64,7 +66,7 @@ def measure(profile: BenchProfile) -> list[BenchRow]:
                     f"scaling: plant {rate} Hz, triplex",
                     "CPU s / sim s",
                     cost,
-                    note=f"AHRS/FCC 125 Hz; repeats {low:.3g}-{high:.3g}",
+                    note=f"AHRS/FCC {SWEEP_RATES['fcc_hz']} Hz; repeats {low:.3g}-{high:.3g}",
                 )
             )
         lane_paths = [
