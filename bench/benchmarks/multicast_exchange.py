@@ -21,7 +21,11 @@ from multiprocessing.synchronize import Event
 
 import can
 
-from bench.benchmarks.multicast_pingpong import free_udp_port, in_own_network_namespace
+from bench.benchmarks.multicast_pingpong import (
+    NotInNamespaceError,
+    free_udp_port,
+    require_own_network_namespace,
+)
 
 LANES = ("A", "B", "C")
 GROUPS = {"A": "239.74.163.21", "B": "239.74.163.22", "C": "239.74.163.23"}
@@ -93,7 +97,9 @@ def _lane(lane: str, ports: dict[str, int], count: int, ready: Event) -> None:
 
 
 def exchanges(count: int) -> dict[str, list[float]]:
-    """``count`` exchanges with three forked lane processes; per lane, the round trips (us)."""
+    """``count`` exchanges with three forked lane processes; per lane, the round trips (us).
+    Inside a test network namespace only."""
+    require_own_network_namespace("multicast_exchange")
     ports = {lane: free_udp_port() for lane in LANES}
     context = multiprocessing.get_context("fork")
     ready = [context.Event() for _ in LANES]
@@ -142,12 +148,12 @@ def exchanges(count: int) -> dict[str, list[float]]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Print the per-lane round trips of ``argv[0]`` exchanges as JSON (inside a netns only)."""
-    if not in_own_network_namespace():
-        print("multicast_exchange: run it inside a test network namespace", file=sys.stderr)
-        return 2
     args = sys.argv[1:] if argv is None else list(argv)
     try:
         result = exchanges(int(args[0]))
+    except NotInNamespaceError as error:
+        print(error, file=sys.stderr)
+        return 2
     except ExchangeLostError as error:
         print(f"multicast_exchange: {error}", file=sys.stderr)
         return 1

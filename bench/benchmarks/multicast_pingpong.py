@@ -58,8 +58,20 @@ def _echo(port: int, count: int, ready: multiprocessing.synchronize.Event) -> No
         bus.shutdown()
 
 
+class NotInNamespaceError(RuntimeError):
+    """A multicast benchmark was started outside a test network namespace."""
+
+
+def require_own_network_namespace(what: str) -> None:
+    """Refuse to open ``udp_multicast`` buses outside a named network namespace: on a host's
+    own network the groups would reach the LAN."""
+    if not in_own_network_namespace():
+        raise NotInNamespaceError(f"{what}: run it inside a test network namespace")
+
+
 def round_trips(count: int) -> list[float]:
-    """``count`` ping-pong round trips (us) to a forked echo process."""
+    """``count`` ping-pong round trips (us) to a forked echo process (inside a netns only)."""
+    require_own_network_namespace("multicast_pingpong")
     port = free_udp_port()
     context = multiprocessing.get_context("fork")
     ready = context.Event()
@@ -101,11 +113,12 @@ def in_own_network_namespace() -> bool:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Print the round trips of ``argv[0]`` pings as a JSON list (inside a netns only)."""
-    if not in_own_network_namespace():
-        print("multicast_pingpong: run it inside a test network namespace", file=sys.stderr)
-        return 2
     args = sys.argv[1:] if argv is None else list(argv)
-    print(json.dumps(round_trips(int(args[0]))))
+    try:
+        print(json.dumps(round_trips(int(args[0]))))
+    except NotInNamespaceError as error:
+        print(error, file=sys.stderr)
+        return 2
     return 0
 
 

@@ -5,8 +5,9 @@ from __future__ import annotations
 
 import pytest
 
-from bench.benchmarks import multicast_exchange
+from bench.benchmarks import multicast_exchange, multicast_pingpong
 from bench.benchmarks.latency import multicast_frame_exchanges
+from bench.benchmarks.multicast_pingpong import NotInNamespaceError
 from bench.netns import NetnsUnavailableError
 
 COUNT = 40
@@ -31,3 +32,7 @@ def test_exchange_refuses_to_run_outside_a_test_namespace(
 ) -> None:
     assert multicast_exchange.main(["5"]) == 2
     assert "network namespace" in capsys.readouterr().err
+    with pytest.raises(NotInNamespaceError):
+        multicast_exchange.exchanges(1)  # called directly: no bus is opened either
+    with pytest.raises(NotInNamespaceError):
+        multicast_pingpong.round_trips(1)
