@@ -511,7 +511,11 @@ class _RunLoop:
         )
 
     def _send_latency(self, lane: str, monitor: MonitorPublisher) -> None:
-        latency = self.rig.latency.stats(lane, last=_MONITOR_LATENCY_WINDOW)
+        """The lane's recent latencies to the command received (``p50_us`` ...) and to the
+        command applied by the manager (``applied_p50_us`` ...)."""
+        tracker = self.rig.latency
+        latency = tracker.stats(lane, last=_MONITOR_LATENCY_WINDOW)
+        applied = tracker.stats(lane, last=_MONITOR_LATENCY_WINDOW, applied=True)
         monitor.latency(
             f"can_{lane}",
             {
@@ -519,6 +523,9 @@ class _RunLoop:
                 "p99_us": latency.p99_s * 1e6,
                 "max_us": latency.max_s * 1e6,
                 "n": latency.n,
+                "applied_p50_us": applied.p50_s * 1e6,
+                "applied_p99_us": applied.p99_s * 1e6,
+                "applied_n": applied.n,
             },
         )
 

@@ -58,8 +58,10 @@ def test_realtime_run_tracks_the_wall_clock(tmp_path: Path, free_port: Callable[
     assert lateness["max"] > 0.0  # a real clock is never exactly on time
     assert isinstance(summary["timing"]["overruns"], int)
     assert summary["timing"]["cycles"] == 3000
-    for stats in summary["latency_us"].values():
+    for link, stats in summary["latency_us"].items():
+        applied = summary["latency_applied_us"][link]
         assert stats["n"] > 0 and stats["p50"] > 0.0
+        assert applied["n"] > 0 and applied["p50"] > stats["p50"]  # the manager comes last
 
 
 @pytest.mark.realtime
@@ -99,6 +101,13 @@ def test_monitor_in_another_process_sees_timing_votes_events_transients(
         if line.startswith("hilbench/monitored/events ")
     ]
     assert any(e["kind"] == "lane_failed" and e["lane"] == "B" for e in events)
+    latency = [
+        json.loads(line.split(" ", 1)[1])
+        for line in out.splitlines()
+        if line.startswith("hilbench/monitored/latency/can_A ")
+    ]
+    assert latency and latency[-1]["applied_n"] > 0
+    assert latency[-1]["applied_p50_us"] > latency[-1]["p50_us"] > 0.0
 
 
 @pytest.mark.realtime
