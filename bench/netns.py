@@ -37,3 +37,25 @@ def multicast_namespace(name: str) -> Iterator[str]:
         yield name
     finally:
         subprocess.run(["ip", "netns", "delete", name], capture_output=True, check=False)
+
+
+class NotInNamespaceError(BenchError):
+    """Code that opens ``udp_multicast`` buses was started outside a test network namespace."""
+
+
+def in_own_network_namespace() -> bool:
+    """True inside a named network namespace (``ip netns identify`` names it)."""
+    try:
+        result = subprocess.run(
+            ["ip", "netns", "identify"], capture_output=True, text=True, timeout=5, check=False
+        )
+    except (OSError, subprocess.TimeoutExpired):
+        return False
+    return result.returncode == 0 and bool(result.stdout.strip())
+
+
+def require_own_network_namespace(what: str) -> None:
+    """Refuse to open ``udp_multicast`` buses outside a named network namespace: on a host's
+    own network the groups would reach the LAN."""
+    if not in_own_network_namespace():
+        raise NotInNamespaceError(f"{what}: run it inside a test network namespace")

@@ -21,11 +21,8 @@ from multiprocessing.synchronize import Event
 
 import can
 
-from bench.benchmarks.multicast_pingpong import (
-    NotInNamespaceError,
-    free_udp_port,
-    require_own_network_namespace,
-)
+from bench.benchmarks.multicast_pingpong import free_udp_port
+from bench.netns import NotInNamespaceError, require_own_network_namespace
 
 LANES = ("A", "B", "C")
 GROUPS = {"A": "239.74.163.21", "B": "239.74.163.22", "C": "239.74.163.23"}

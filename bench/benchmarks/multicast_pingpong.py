@@ -11,12 +11,13 @@ from __future__ import annotations
 import json
 import multiprocessing
 import socket
-import subprocess
 import sys
 import time
 from collections.abc import Sequence
 
 import can
+
+from bench.netns import NotInNamespaceError, require_own_network_namespace
 
 GROUP = "239.74.163.2"
 PING_ID = 0x100
@@ -58,17 +59,6 @@ def _echo(port: int, count: int, ready: multiprocessing.synchronize.Event) -> No
         bus.shutdown()
 
 
-class NotInNamespaceError(RuntimeError):
-    """A multicast benchmark was started outside a test network namespace."""
-
-
-def require_own_network_namespace(what: str) -> None:
-    """Refuse to open ``udp_multicast`` buses outside a named network namespace: on a host's
-    own network the groups would reach the LAN."""
-    if not in_own_network_namespace():
-        raise NotInNamespaceError(f"{what}: run it inside a test network namespace")
-
-
 def round_trips(count: int) -> list[float]:
     """``count`` ping-pong round trips (us) to a forked echo process (inside a netns only)."""
     require_own_network_namespace("multicast_pingpong")
@@ -98,17 +88,6 @@ def round_trips(count: int) -> list[float]:
             echo.terminate()
             echo.join()
     return rtts
-
-
-def in_own_network_namespace() -> bool:
-    """True inside a named network namespace (``ip netns identify`` names it)."""
-    try:
-        result = subprocess.run(
-            ["ip", "netns", "identify"], capture_output=True, text=True, timeout=5, check=False
-        )
-    except (OSError, subprocess.TimeoutExpired):
-        return False
-    return result.returncode == 0 and bool(result.stdout.strip())
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -7,8 +7,7 @@ import pytest
 
 from bench.benchmarks import multicast_exchange, multicast_pingpong
 from bench.benchmarks.latency import multicast_frame_exchanges
-from bench.benchmarks.multicast_pingpong import NotInNamespaceError
-from bench.netns import NetnsUnavailableError
+from bench.netns import NetnsUnavailableError, NotInNamespaceError
 
 COUNT = 40
 
