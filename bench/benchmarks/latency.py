@@ -37,6 +37,7 @@ from bench.errors import BenchError
 from bench.fcc.config import load_fcc_config
 from bench.fcc.lane import FccLane
 from bench.netns import NetnsUnavailableError, multicast_namespace
+from bench.runner.rig import manager_phase
 from bench.scenario.loader import load_scenario
 from bench.scenario.model import RunMode
 from links.can.canaerospace import CanFrame
@@ -225,7 +226,7 @@ def measure(profile: BenchProfile, realtime_summaries: list[dict[str, Any]]) -> 
 def _manager_cycle() -> int:
     """The cycle of the default scenario's FCC frame in which the manager applies commands."""
     rates = load_scenario(DEFAULT_SCENARIO).rates
-    return max(round(rates.plant_hz / rates.fcc_hz) - 1, 0)
+    return manager_phase(round(rates.plant_hz / rates.fcc_hz))
 
 
 def _beyond_schedule(summaries: list[dict[str, Any]]) -> str:
@@ -277,11 +278,14 @@ def _across_processes(profile: BenchProfile, fcc_us: float) -> list[BenchRow]:
     and against the rig's own traffic between four raw processes."""
     name = "latency across processes, applied p50 (udp_multicast, netns)"
     same_name = "latency across processes, received p50 vs the same traffic raw (udp_multicast)"
+
+    def both_skipped(reason: str) -> list[BenchRow]:
+        return [skipped(name, "us", reason), skipped(same_name, "us", reason)]
+
     try:
         multicast = multicast_round_trips(profile.pingpong_count)
     except NetnsUnavailableError as error:
-        reason = "no ip netns" if "no ip netns" in str(error) else str(error)
-        return [skipped(name, "us", reason), skipped(same_name, "us", reason)]
+        return both_skipped("no ip netns" if "no ip netns" in str(error) else str(error))
     exchange_error = ""
     try:
         exchange = multicast_frame_exchanges(profile.pingpong_count)
@@ -291,14 +295,12 @@ def _across_processes(profile: BenchProfile, fcc_us: float) -> list[BenchRow]:
     try:
         summary = multicast_lane_run(profile.process_lanes_s)
     except BenchError as error:
-        reason = "process-lane run failed: " + " ".join(str(error).split())
-        return [skipped(name, "us", reason), skipped(same_name, "us", reason)]
+        return both_skipped("process-lane run failed: " + " ".join(str(error).split()))
     lanes = {lane: stats for lane, stats in summary["latency_us"].items() if stats["n"]}
     if not lanes:
-        reason = "process-lane run received no commands"
-        return [skipped(name, "us", reason), skipped(same_name, "us", reason)]
+        return both_skipped("process-lane run received no commands")
     raw_p50 = float(np.percentile(multicast, 50.0))
-    bench_p50 = statistics.median(float(stats["p50"]) for stats in lanes.values())
+    bench_p50 = _median_p50([summary], "latency_us")
     bench_p99 = max(float(stats["p99"]) for stats in lanes.values())
     applied_p50 = _median_p50([summary], "latency_applied_us")
     allowed = LATENCY_FACTOR * raw_p50 + fcc_us

@@ -18,16 +18,16 @@ import time
 import can
 import numpy as np
 
+from bench.benchmarks.rig_runs import DEFAULT_SCENARIO
 from bench.benchmarks.synthetic import synthetic_sample
+from bench.fcc.config import load_fcc_config
 from bench.paths import configs_dir
+from bench.scenario.loader import load_scenario
 from links.can.canaerospace import LaneEncoder
 from links.can.idmap import load_id_map
 from links.can.integrity import LaneReceiver
 from links.messages import SurfaceCommand
 from plant.state import Surfaces
-
-LANES = ("A", "B", "C")
-FCC_HZ = 200
 
 
 def wire_only_speed(sim_s: float) -> tuple[float, float]:
@@ -37,38 +37,42 @@ def wire_only_speed(sim_s: float) -> tuple[float, float]:
     receives (commands), so the rate compares with the rig's frame rate row.
     """
     id_map = load_id_map(configs_dir() / "can" / "canaerospace.toml")
-    frames_per_run = round(sim_s * FCC_HZ)
+    scenario = load_scenario(DEFAULT_SCENARIO)
+    config = load_fcc_config(scenario.fcc, scenario.path, scenario.architecture)
+    lanes = config.redundancy.architecture.lanes  # every lane reads every sensor lane
+    fcc_hz = scenario.rates.fcc_hz  # = the AHRS rate: one sample per lane per FCC frame
+    frames_per_run = round(sim_s * fcc_hz)
     rng = np.random.default_rng(3)
     samples = [
-        {lane: synthetic_sample(lane, seq, rng) for lane in LANES} for seq in range(frames_per_run)
+        {lane: synthetic_sample(lane, seq, rng) for lane in lanes} for seq in range(frames_per_run)
     ]
     tag = f"hilbench-bench-wire-{os.getpid()}"
-    bench_buses = {lane: can.Bus(interface="virtual", channel=f"{tag}-{lane}") for lane in LANES}
-    fcc_buses = {lane: can.Bus(interface="virtual", channel=f"{tag}-{lane}") for lane in LANES}
-    ahrs_encoders = {lane: LaneEncoder(id_map, lane) for lane in LANES}
-    command_encoders = {lane: LaneEncoder(id_map, lane) for lane in LANES}
+    bench_buses = {lane: can.Bus(interface="virtual", channel=f"{tag}-{lane}") for lane in lanes}
+    fcc_buses = {lane: can.Bus(interface="virtual", channel=f"{tag}-{lane}") for lane in lanes}
+    ahrs_encoders = {lane: LaneEncoder(id_map, lane) for lane in lanes}
+    command_encoders = {lane: LaneEncoder(id_map, lane) for lane in lanes}
     lane_receivers = {
-        fcc: {sensor: LaneReceiver(id_map, sensor) for sensor in LANES} for fcc in LANES
+        fcc: {sensor: LaneReceiver(id_map, sensor) for sensor in lanes} for fcc in lanes
     }
-    bench_receivers = {lane: LaneReceiver(id_map, lane) for lane in LANES}
+    bench_receivers = {lane: LaneReceiver(id_map, lane) for lane in lanes}
     surfaces = Surfaces(0.01, 0.0, 0.0)
-    sent = dict.fromkeys(LANES, 0)
-    answered = dict.fromkeys(LANES, 0)
+    sent = dict.fromkeys(lanes, 0)
+    answered = dict.fromkeys(lanes, 0)
     counted = 0
     try:
         start = time.perf_counter()
         for seq, frame_samples in enumerate(samples):
-            now = seq / FCC_HZ
+            now = seq / fcc_hz
             for lane, bus in bench_buses.items():
                 for frame in ahrs_encoders[lane].encode_ahrs(frame_samples[lane], now):
                     bus.send(frame)
                     sent[lane] += 1
                     counted += 1
-            pending: dict[str, list[can.Message]] = {lane: [] for lane in LANES}
+            pending: dict[str, list[can.Message]] = {lane: [] for lane in lanes}
             for lane, bus in fcc_buses.items():
                 while (message := bus.recv(0.0)) is not None:
                     pending[lane].append(message)
-            for fcc in LANES:
+            for fcc in lanes:
                 for sensor, receiver in lane_receivers[fcc].items():
                     for message in pending[sensor]:
                         receiver.feed(message, now)

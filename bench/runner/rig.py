@@ -76,6 +76,12 @@ class CycleResult:
     transients: list[TransientRecord] = field(default_factory=list)
 
 
+def manager_phase(fcc_every: int) -> int:
+    """The cycle of an FCC frame of ``fcc_every`` plant cycles in which the bench reads the
+    commands and runs the redundancy manager: the last one."""
+    return fcc_every - 1 if fcc_every > 1 else 0
+
+
 class BenchRig:
     """Every part of one in-process run, wired as the scenario says."""
 
@@ -209,7 +215,7 @@ class BenchRig:
         # work keeps every 1 ms real-time cycle short; lanes of a real rig are not in step
         # either. With the FCC at the plant rate everything runs in the one cycle.
         every = self.fcc_every
-        self._manager_phase = every - 1 if every > 1 else 0
+        self._manager_phase = manager_phase(every)
         self._lanes_in_phase: list[list[str]] = [[] for _ in range(every)]
         for index, lane in enumerate(self.lanes):
             phase = 1 + index % (every - 1) if every > 1 else 0
