@@ -60,6 +60,27 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="start a real-time run cold (by default 0.2 s of it runs first in lockstep on a "
         "throwaway copy of the rig, so the first cycles do not overrun)",
     )
+    parser.add_argument(
+        "--max-load",
+        type=float,
+        metavar="F",
+        help="capacity check of a real-time run: refuse it (exit 2) when a cycle's p99 "
+        "execution time, measured on this host before the clock starts, is above this "
+        "fraction of the period (default: the scenario's [timing] max_load, else 0.7)",
+    )
+    parser.add_argument(
+        "--on-overload",
+        choices=("stop", "continue"),
+        help="when a real-time run falls behind beyond recovery ([timing] max_behind_s late): "
+        "stop it with verdict fail, or fly on (default: the scenario's [timing] on_overload, "
+        "else stop)",
+    )
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="run even when the capacity check says this host cannot hold the rate (the run "
+        "is judged as usual, timing included)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -67,12 +88,15 @@ def run(args: argparse.Namespace) -> int:
     from bench.recording.jsonable import to_jsonable
     from bench.runner.run import RunOptions, run_scenario
     from bench.scenario.loader import load_scenario
-    from bench.scenario.model import RunMode
+    from bench.scenario.model import OverloadAction, RunMode
 
     scenario = load_scenario(args.scenario)
     mode = RunMode.LOCKSTEP if args.lockstep else RunMode.REALTIME if args.realtime else None
     if args.duration is not None and not args.duration > 0:
         print("hilbench run: error: --duration must be > 0", file=sys.stderr)
+        return 2
+    if args.max_load is not None and not 0.0 < args.max_load <= 1.0:
+        print("hilbench run: error: --max-load must be > 0 and <= 1", file=sys.stderr)
         return 2
     options = RunOptions(
         mode=mode,
@@ -87,6 +111,9 @@ def run(args: argparse.Namespace) -> int:
         progress=not args.json and sys.stderr.isatty(),
         report=not args.no_report,
         warm_up=not args.no_warm_up,
+        force=args.force,
+        max_load=args.max_load,
+        on_overload=None if args.on_overload is None else OverloadAction(args.on_overload),
     )
     outcome = run_scenario(scenario, options)
     summary = outcome.summary
@@ -108,6 +135,19 @@ def _print_summary(summary: dict[str, object], folder: Path) -> None:
         f"max {lateness['max']:.0f} us; overruns {timing['overruns']}"
         f" ({timing.get('overruns_machine', 0)} the machine's)"
     )
+    execution, load = timing["execution_us"], timing["load"]
+    print(
+        f"  cycle execution p50 {execution['p50']:.0f} us p99 {execution['p99']:.0f} us "
+        f"max {execution['max']:.0f} us of {timing['period_us']:.0f}; "
+        f"load p50 {load['p50']:.0%} p99 {load['p99']:.0%}"
+    )
+    capacity = summary.get("capacity")
+    if isinstance(capacity, dict):
+        forced = " (forced)" if capacity["forced"] and not capacity["fits"] else ""
+        print(
+            f"  capacity check ({capacity['source']}): load p99 {capacity['load_p99']:.0%} "
+            f"of max {capacity['max_load']:.0%}{forced}"
+        )
     criteria = summary["criteria"]
     assert isinstance(criteria, list)
     for criterion in criteria:

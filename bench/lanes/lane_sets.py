@@ -83,6 +83,8 @@ class LaneSet(Protocol):
 
     def summary(self) -> dict[str, Any]: ...
 
+    def step_loads(self) -> dict[str, float]: ...
+
     def close(self) -> None: ...
 
 
@@ -151,6 +153,10 @@ class InlineLaneSet:
         """Nothing beyond the lane states for in-process lanes."""
         return {}
 
+    def step_loads(self) -> dict[str, float]:
+        """Empty: in-process lanes' steps are part of the bench's own cycles."""
+        return {}
+
     def close(self) -> None:
         """Close the FCC-side buses; twice is harmless."""
         self._lanes.close()
@@ -181,6 +187,10 @@ class RemoteLaneSet:
 
     def prefetch(self, keep_going: Callable[[], bool]) -> None:
         """Nothing: the lanes read their own buses."""
+
+    def step_loads(self) -> dict[str, float]:
+        """Empty: nothing known of steps outside the bench (lane processes override)."""
+        return {}
 
     def set_parameter(self, name: str, value: float) -> None:
         """Refused: an FCC that is not the bench's keeps its own parameters."""
@@ -314,6 +324,15 @@ class ProcessLaneSet(RemoteLaneSet):
             self._resumes.remove(resume)
             self.supervisor.resume(resume[1])
             self.actions.append({"t_s": t_s, "lane": resume[1], "action": "lane_resume"})
+
+    def step_loads(self) -> dict[str, float]:
+        """Each lane's recent p99 step time over its period, as its health reports say."""
+        loads: dict[str, float] = {}
+        for lane, payload in self.health.latest().items():
+            load = payload.get("load_p99")
+            if isinstance(load, int | float) and math.isfinite(load):
+                loads[lane] = float(load)
+        return loads
 
     def summary(self) -> dict[str, Any]:
         """Pids, exit codes (``-9``: SIGKILLed), fault actions and each lane's last report."""

@@ -49,6 +49,7 @@ import math
 import os
 import signal
 import sys
+import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -188,6 +189,7 @@ class LaneProcess:
         self.synchronised = False
         self._slow_fields: dict[str, Any] = {}
         self._lateness: deque[float] = deque(maxlen=_TIMING_WINDOW)
+        self._execution: deque[float] = deque(maxlen=_TIMING_WINDOW)
         self._used_seq: dict[str, int] = {}
 
     def open(self) -> None:
@@ -229,7 +231,9 @@ class LaneProcess:
                 self.skipped += missed
                 self.overruns += 1
             self._lateness.append(max(0.0, now - due) / self.options.clock_rate)
+            started = time.perf_counter()
             self.step(now, computing=now >= compute_from)
+            self._execution.append(time.perf_counter() - started)
             last = now
 
     def _wait_until_due(
@@ -374,6 +378,8 @@ class LaneProcess:
         if self.cycles % 20 == 1:  # percentiles and counters refreshed every 20 cycles
             self._slow_fields = {
                 "lateness_us": self.lateness_us(),
+                "execution_us": self.execution_us(),
+                "load_p99": self.execution_us()["p99"] * 1e-6 / self.period_s,
                 "rejects": {lane: r.counters() for lane, r in self.receivers.items()},
                 "gains": self.fcc.laws.parameters(),
                 "params": {
@@ -384,6 +390,15 @@ class LaneProcess:
             }
         payload.update(self._slow_fields)
         self.publisher.lane(health_name(self.options.lane), payload)
+
+    def execution_us(self) -> dict[str, float]:
+        """p50, p99 and max wall time of the recent steps (receive, vote, laws, send,
+        health), microseconds: the lane's execution time, whose p99 over its period is its
+        load."""
+        if not self._execution:
+            return {"p50": math.nan, "p99": math.nan, "max": math.nan}
+        p50, p99, peak = p50_p99_max(np.asarray(self._execution) * 1e6)
+        return {"p50": p50, "p99": p99, "max": peak}
 
     def lateness_us(self) -> dict[str, float]:
         """p50, p99 and max lateness of the recent cycles, microseconds of wall time."""

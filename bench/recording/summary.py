@@ -36,7 +36,7 @@ from bench.recording.atomic import write_text_atomic
 from bench.recording.errors import SummaryError
 from bench.recording.jsonable import to_jsonable
 
-VERDICTS = ("pass", "fail", "interrupted")
+VERDICTS = ("pass", "fail", "interrupted", "refused")
 REQUIRED_SUMMARY_KEYS = (
     "verdict",
     "scenario",

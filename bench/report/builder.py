@@ -11,6 +11,7 @@ from bench.report.plots import (
     LATERAL,
     LONGITUDINAL,
     Plot,
+    plot_execution,
     plot_lanes,
     plot_latency,
     plot_responses,
@@ -38,6 +39,7 @@ def build_report(run_dir: Path | str) -> Path:
         plot_surfaces(data, folder.plot_path("surfaces")),
         plot_lanes(data, folder.plot_path("lanes")),
         plot_latency(data, folder.plot_path("latency")),
+        plot_execution(data, folder.plot_path("execution")),
         plot_transients(data, folder.plot_path("transients")),
     )
     plots: list[Plot] = [plot for plot in candidates if plot is not None]

@@ -120,6 +120,15 @@ def _timing(data: RunData) -> str:
         ["<td>loop lateness max [µs]</td>", _cell(lateness.get("max"))],
         ["<td>overruns</td>", _cell(timing.get("overruns"))],
     ]
+    execution, load = timing.get("execution_us"), timing.get("load")
+    if isinstance(execution, dict) and isinstance(load, dict):
+        rows += [
+            ["<td>cycle execution p50 [µs]</td>", _cell(execution.get("p50"))],
+            ["<td>cycle execution p99 [µs]</td>", _cell(execution.get("p99"))],
+            ["<td>cycle execution max [µs]</td>", _cell(execution.get("max"))],
+            ["<td>period [µs]</td>", _cell(timing.get("period_us"))],
+            ["<td>load p99 (execution / period)</td>", _cell(load.get("p99"))],
+        ]
     return "<h2>Timing</h2>" + _table(["quantity", "value"], rows)
 
 

@@ -338,6 +338,48 @@ def plot_latency(data: RunData, path: Path) -> Plot | None:
     return _save(figure, path, "AHRS sample to command latency (sent to back at the bench)")
 
 
+def plot_execution(data: RunData, path: Path) -> Plot | None:
+    """Histogram of the cycles' execution time (TET), the period and the p99 marked, from the
+    summary's ``execution_hist`` and ``timing``."""
+    entry = data.section("execution_hist")
+    timing = data.section("timing")
+    if not (
+        isinstance(entry, dict)
+        and isinstance(timing, dict)
+        and isinstance(entry.get("counts"), list)
+        and isinstance(entry.get("bin_edges_us"), list)
+        and entry["counts"]
+        and len(entry["bin_edges_us"]) == len(entry["counts"]) + 1
+    ):
+        return None
+    figure, axes = _figure(1, share_time=False)
+    ax = axes[0]
+    edges = np.asarray(entry["bin_edges_us"], dtype=np.float64)
+    counts = np.asarray(entry["counts"], dtype=np.float64)
+    ax.stairs(counts, edges, fill=True, alpha=0.6, label="cycles")
+    execution = timing.get("execution_us")
+    p99 = execution.get("p99") if isinstance(execution, dict) else None
+    period = timing.get("period_us")
+    for value, style, label in (
+        (p99, ":", "p99"),
+        (period, "-", "period"),
+    ):
+        if isinstance(value, int | float) and value > 0:
+            ax.axvline(
+                value,
+                color="black",
+                linestyle=style,
+                linewidth=1.2,
+                label=f"{label} {value:.0f} µs",
+            )
+    ax.set_yscale("log")
+    ax.set_ylabel("cycles")
+    ax.set_xlabel("execution time, wake-up to end of the cycle's work [µs]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper right", fontsize=8)
+    return _save(figure, path, "Cycle execution time (TET) against the period")
+
+
 def plot_transients(data: RunData, path: Path) -> Plot | None:
     """A close look at each transient: surfaces and body rates around its time."""
     signals = _plottable(data.signals)

@@ -19,6 +19,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -30,8 +31,29 @@ IDLE_MARGIN_S = 0.0005
 
 
 @dataclass(frozen=True, slots=True)
+class Percentiles:
+    """p50, p99 and max of a series of per-cycle figures (microseconds)."""
+
+    p50: float
+    p99: float
+    max: float
+
+    @classmethod
+    def of(cls, values_us: np.ndarray[Any, np.dtype[np.float64]]) -> Percentiles:
+        """The percentiles of ``values_us`` (zeros when empty)."""
+        if values_us.size == 0:
+            return cls(0.0, 0.0, 0.0)
+        return cls(*p50_p99_max(values_us))
+
+    def to_dict(self) -> dict[str, float]:
+        """``{"p50": ..., "p99": ..., "max": ...}``."""
+        return {"p50": self.p50, "p99": self.p99, "max": self.max}
+
+
+@dataclass(frozen=True, slots=True)
 class TimingStats:
-    """Lateness of the cycle starts (microseconds) and overrun count."""
+    """Lateness of the cycle starts, execution time of the cycles' work (microseconds), load
+    (execution over the period) and overrun count."""
 
     p50_us: float
     p99_us: float
@@ -39,14 +61,31 @@ class TimingStats:
     overruns: int
     cycles: int
     overruns_machine: int
+    period_us: float = 0.0
+    execution_us: Percentiles = Percentiles(0.0, 0.0, 0.0)
+    execution_cpu_us: Percentiles = Percentiles(0.0, 0.0, 0.0)
+
+    @property
+    def load_p50(self) -> float:
+        """Median execution time over the period."""
+        return self.execution_us.p50 / self.period_us if self.period_us > 0 else 0.0
+
+    @property
+    def load_p99(self) -> float:
+        """99th-percentile execution time over the period."""
+        return self.execution_us.p99 / self.period_us if self.period_us > 0 else 0.0
 
     def to_dict(self) -> dict[str, object]:
-        """The ``timing`` block of ``summary.json``."""
+        """The ``timing`` block of ``summary.json`` (and of the live ``timing`` message)."""
         return {
             "lateness_us": {"p50": self.p50_us, "p99": self.p99_us, "max": self.max_us},
             "overruns": self.overruns,
             "overruns_machine": self.overruns_machine,
             "cycles": self.cycles,
+            "period_us": self.period_us,
+            "execution_us": self.execution_us.to_dict(),
+            "execution_cpu_us": self.execution_cpu_us.to_dict(),
+            "load": {"p50": self.load_p50, "p99": self.load_p99},
         }
 
 
@@ -59,6 +98,7 @@ class LoopTimer:
         period_s: float,
         max_cycles: int,
         cpu_time: Callable[[], float] = time.thread_time,
+        work_clock: Callable[[], float] = time.perf_counter,
     ) -> None:
         if not period_s > 0.0:
             raise ValueError(f"period must be > 0, got {period_s}")
@@ -66,6 +106,11 @@ class LoopTimer:
         self._period_s = period_s
         self._start_s = clock.now()
         self._lateness_s = np.zeros(max(max_cycles, 1))
+        self._execution_s = np.zeros(max(max_cycles, 1))
+        self._execution_cpu_s = np.zeros(max(max_cycles, 1))
+        self._work_clock = work_clock
+        self._work_start_s = 0.0
+        self._executed = 0
         self._cycles = 0
         self._overruns = 0
         self._cpu_time = cpu_time
@@ -91,11 +136,23 @@ class LoopTimer:
         self._clock.sleep_until(deadline)
         self._woke_s = now = self._clock.now()
         self._woke_cpu_s = self._cpu_time()
+        self._work_start_s = self._work_clock()
         self._woke_late_s = lateness = now - deadline
         if self._cycles < self._lateness_s.size:
             self._lateness_s[self._cycles] = lateness
         self._cycles += 1
         return lateness
+
+    def work_done(self) -> float:
+        """Mark the end of the current cycle's own work; record and return its execution time
+        in seconds (the slack's work that follows is not part of it)."""
+        executed = self._work_clock() - self._work_start_s
+        index = self._executed
+        if index < self._execution_s.size:
+            self._execution_s[index] = executed
+            self._execution_cpu_s[index] = self._cpu_time() - self._woke_cpu_s
+            self._executed = index + 1
+        return executed
 
     def finish(self, cycle: int) -> bool:
         """Mark ``cycle``'s work done; return ``True`` (and count it) if it overran."""
@@ -124,23 +181,44 @@ class LoopTimer:
         """Of :attr:`overruns`, those put down to the machine (see the module docstring)."""
         return self._overruns_machine
 
-    def stats(self, last: int | None = None) -> TimingStats:
-        """Percentiles of the lateness recorded so far, or of the ``last`` cycles only.
+    @property
+    def period_s(self) -> float:
+        """The loop's period."""
+        return self._period_s
+
+    def stats(self, last: int | None = None, skip: int = 0) -> TimingStats:
+        """Percentiles of the lateness and execution times recorded so far, or of the ``last``
+        cycles only, leaving out the first ``skip`` cycles.
 
         The live monitor asks for a recent window: a percentile over the whole run grows in
         cost with the run and would itself make the loop late.
         """
-        end = min(self._cycles, self._lateness_s.size)
-        start = 0 if last is None else max(0, end - last)
-        recorded = self._lateness_s[start:end] * 1e6
-        if recorded.size == 0:
-            return TimingStats(0.0, 0.0, 0.0, self._overruns, 0, self._overruns_machine)
-        p50, p99, peak = p50_p99_max(recorded)
+        lateness = Percentiles.of(self._window(self._lateness_s, self._cycles, last, skip))
         return TimingStats(
-            p50_us=p50,
-            p99_us=p99,
-            max_us=peak,
+            p50_us=lateness.p50,
+            p99_us=lateness.p99,
+            max_us=lateness.max,
             overruns=self._overruns,
             cycles=self._cycles,
             overruns_machine=self._overruns_machine,
+            period_us=self._period_s * 1e6,
+            execution_us=Percentiles.of(
+                self._window(self._execution_s, self._executed, last, skip)
+            ),
+            execution_cpu_us=Percentiles.of(
+                self._window(self._execution_cpu_s, self._executed, last, skip)
+            ),
         )
+
+    @staticmethod
+    def _window(
+        seconds: np.ndarray[Any, np.dtype[np.float64]], count: int, last: int | None, skip: int
+    ) -> np.ndarray[Any, np.dtype[np.float64]]:
+        """The recorded part of ``seconds`` (``count`` values) as microseconds, windowed."""
+        end = min(count, seconds.size)
+        start = skip if last is None else max(skip, end - last)
+        return seconds[start:end] * 1e6
+
+    def execution_us(self) -> np.ndarray[Any, np.dtype[np.float64]]:
+        """Every recorded execution time, microseconds (for the summary's histogram)."""
+        return self._window(self._execution_s, self._executed, None, 0)

@@ -1,9 +1,11 @@
-"""A one-line progress display on the terminal: sim time, real-time ratio, lane states."""
+"""A one-line progress display on the terminal: sim time, real-time ratio, cycle load, SAS and
+lane states."""
 
 from __future__ import annotations
 
 import sys
 import time
+from collections.abc import Callable
 from typing import TextIO
 
 from bench.runner.rig import BenchRig
@@ -21,8 +23,9 @@ class ProgressLine:
         self._next = 0.0
         self._shown = False
 
-    def update(self, t_s: float, rig: BenchRig) -> None:
-        """Show the run at sim time ``t_s`` if the last refresh is old enough."""
+    def update(self, t_s: float, rig: BenchRig, load: Callable[[], float]) -> None:
+        """Show the run at sim time ``t_s`` if the last refresh is old enough; ``load()`` is
+        the recent cycles' p99 execution time over the period (asked only then)."""
         wall = time.monotonic() - self._start
         if wall < self._next:
             return
@@ -35,6 +38,7 @@ class ProgressLine:
         bar = "#" * filled + "." * (width - filled)
         self._stream.write(
             f"\r[{bar}] {t_s:6.2f}/{self._duration_s:.1f} s  x{ratio:5.2f}  "
+            f"load {load():4.0%}  "
             f"SAS {rig.sas_state.value:<7}  {lanes}  "
         )
         self._stream.flush()

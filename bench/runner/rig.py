@@ -420,6 +420,10 @@ class BenchRig:
         """Whether ``lane``'s FCC is computing (not killed, not stopped) as far as we know."""
         return self._fcc is not None and self._fcc.alive(lane)
 
+    def lane_loads(self) -> dict[str, float]:
+        """Lane processes' p99 step time over their period (empty for lanes inline)."""
+        return {} if self._fcc is None else self._fcc.step_loads()
+
     def lane_summary(self) -> dict[str, Any]:
         """Where the lanes ran, their final health and, for processes, pids and exit codes."""
         summary: dict[str, Any] = {

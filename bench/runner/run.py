@@ -22,7 +22,7 @@ import time
 from collections import deque
 from collections.abc import Callable, Iterator
 from contextlib import ExitStack, contextmanager
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from functools import partial
 from pathlib import Path
 from typing import Any
@@ -36,15 +36,16 @@ from bench.fcc.events import FccEvent
 from bench.paths import configs_dir
 from bench.recording import PercentileStats, RunFolder, RunRecorder, histogram
 from bench.runner.can_logs import CanLogProcess
+from bench.runner.capacity import PROBE_S, WARM_UP_SKIP_S, CapacityCheck, CapacityError
 from bench.runner.comparison import NoSasShadow
-from bench.runner.loop_timing import LoopTimer
+from bench.runner.loop_timing import LoopTimer, TimingStats
 from bench.runner.progress import ProgressLine
 from bench.runner.rig import BenchRig
 from bench.runner.signals import RowSnapshot, SignalRow
 from bench.runner.stop_signals import StopRequest, TerminatedError, stop_on_signals
 from bench.runner.vehicle import VehicleLink
 from bench.runner.verdict import judge
-from bench.scenario.model import LaneHosting, RunMode, Scenario
+from bench.scenario.model import LaneHosting, OverloadAction, RunMode, Scenario
 from links.can.idmap import IdMap, load_id_map
 from links.zenoh.monitor import MonitorPublisher
 from plant.aircraft import Aircraft, load_aircraft
@@ -55,8 +56,9 @@ _MONITOR_TIMING_WINDOW = 1000
 _MONITOR_LATENCY_WINDOW = 200
 """Latest latencies per lane the live latency percentiles cover."""
 EXIT_FAIL = 1
-WARM_UP_S = 0.2
-"""Simulated seconds of the lockstep warm-up before a real-time run."""
+WARM_UP_S = 0.3
+"""Simulated seconds of the lockstep warm-up before a real-time run (the capacity check
+measures the part after ``WARM_UP_SKIP_S``)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -76,6 +78,9 @@ class RunOptions:
     progress: bool = False
     report: bool = True
     warm_up: bool = True
+    force: bool = False
+    max_load: float | None = None
+    on_overload: OverloadAction | None = None
 
 
 @dataclass(slots=True)
@@ -85,7 +90,6 @@ class RunOutcome:
     summary: dict[str, Any]
     folder: Path
     exit_code: int
-    extra: dict[str, Any] = field(default_factory=dict)
 
 
 @contextmanager
@@ -113,6 +117,8 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
     fcc_config = load_fcc_config(scenario.fcc, scenario.path, scenario.architecture)
     id_map = load_id_map(configs_dir() / "can" / "canaerospace.toml")
     clock: Clock = SimClock() if mode is RunMode.LOCKSTEP else WallClock()
+    hosting = _lane_hosting(scenario, mode)
+    max_load = scenario.timing.max_load if options.max_load is None else options.max_load
     folder = RunFolder.create(
         scenario.name, base_dir=options.base_dir, out=options.out, overwrite=options.overwrite
     )
@@ -132,7 +138,7 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
             clock,
             seed=seed,
             frame_sink=can_logs.sink,
-            hosting=_lane_hosting(scenario, mode),
+            hosting=hosting,
             lane_endpoint=options.zenoh_endpoint or scenario.zenoh.listen[0],
             lane_log_dir=folder.path,
         )
@@ -154,11 +160,21 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
         can_logs.wait_ready()
         verdict_override: str | None = None
         warm_up_cycles = 0
+        capacity: CapacityCheck | None = None
         if mode is RunMode.REALTIME and options.warm_up:
             try:
-                warm_up_cycles = _warm_up(scenario, aircraft, fcc_config, id_map, seed, stop)
+                warm_up_cycles, warm_stats, measured = _warm_up(
+                    scenario, aircraft, fcc_config, id_map, seed, stop
+                )
             except (KeyboardInterrupt, TerminatedError):
                 verdict_override = "interrupted"  # the run's loop does not start
+            else:
+                if hosting is LaneHosting.INLINE:
+                    capacity = CapacityCheck.from_stats(
+                        "lockstep warm-up", warm_stats, measured, max_load, forced=options.force
+                    )
+                    if not capacity.fits and not options.force:
+                        verdict_override = "refused"  # the run's loop does not start
         stack.enter_context(_setup_frozen())
         loop = _RunLoop(
             rig,
@@ -173,6 +189,17 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
             ProgressLine(duration_s) if options.progress else None,
             can_logs,
             stop,
+            max_behind_s=(
+                scenario.timing.max_behind_s
+                if mode is RunMode.REALTIME
+                and (options.on_overload or scenario.timing.on_overload) is OverloadAction.STOP
+                else None
+            ),
+            probe=(
+                _CapacityProbe(max_load, options.force)
+                if mode is RunMode.REALTIME and hosting is not LaneHosting.INLINE
+                else None
+            ),
         )
         wall_start, cpu_start = time.monotonic(), time.process_time()
         try:
@@ -187,18 +214,31 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
             rig.stop_lanes()  # lane processes exit before the summary records their codes
             summary = _summary(scenario, mode, seed, loop, rig, (wall_time, cpu_time), shadow)
             summary["timing"]["warm_up_cycles"] = warm_up_cycles
+            if loop.probe is not None and loop.probe.check is not None:
+                capacity = loop.probe.check
+            if capacity is not None:
+                summary["capacity"] = capacity.to_dict()
+            if loop.refused:
+                verdict_override = "refused"
             if verdict_override is not None:
                 summary["verdict"] = verdict_override
             recorder.write_summary(summary)
             recorder.close()
             if monitor is not None:
                 monitor.set_status({"state": "finished", "verdict": summary["verdict"]})
+    if summary["verdict"] == "refused":
+        assert capacity is not None
+        ran = f"stopped after {loop.completed} cycles" if loop.completed else "not started"
+        raise CapacityError(
+            f"{capacity.refusal(scenario.name)} (run {ran}; {folder.path / 'summary.json'} "
+            "has the figures)"
+        )
     if options.report:
         from bench.report import build_report
 
         build_report(folder.path)
     exit_code = EXIT_PASS if summary["verdict"] == "pass" else EXIT_FAIL
-    return RunOutcome(summary, folder.path, exit_code, {"loop": loop})
+    return RunOutcome(summary, folder.path, exit_code)
 
 
 def _warm_up(
@@ -208,9 +248,11 @@ def _warm_up(
     id_map: IdMap,
     seed: int,
     stop: StopRequest,
-) -> int:
+) -> tuple[int, TimingStats, int]:
     """Run a throwaway copy of the rig ``WARM_UP_S`` in lockstep (see the module docstring);
-    returns the cycles it ran. A stop request ends it as it ends a run."""
+    returns the cycles it ran, the timing of those after ``WARM_UP_SKIP_S`` (execution times on
+    the real clocks: the capacity check's figures) and how many those are. A stop request ends
+    it as it ends a run."""
     with (
         tempfile.TemporaryDirectory(prefix="hilbench-warm-up-") as tmp,
         ExitStack() as stack,
@@ -257,9 +299,11 @@ def _warm_up(
             None,
             stop,
         )
-        loop.run()
+        with _setup_frozen():  # as the run's loop will be
+            loop.run()
         loop.finish()
-        return loop.completed
+        skip = min(round(WARM_UP_SKIP_S / rig.dt_s), loop.completed - 1)
+        return loop.completed, loop.timer.stats(skip=skip), loop.completed - skip
 
 
 def _lane_hosting(scenario: Scenario, mode: RunMode) -> LaneHosting:
@@ -317,6 +361,9 @@ class _RunLoop:
         progress: ProgressLine | None,
         can_logs: CanLogProcess | None = None,
         stop: StopRequest | None = None,
+        *,
+        max_behind_s: float | None = None,
+        probe: _CapacityProbe | None = None,
     ) -> None:
         rates = rig.scenario.rates
         self.rig = rig
@@ -344,6 +391,12 @@ class _RunLoop:
         self.fault_detection_s: dict[str, float] = {}
         self._side_tasks: deque[Callable[[], None]] = deque()
         self._rows: deque[RowSnapshot] = deque()
+        self.max_behind_s = max_behind_s
+        self.fell_behind_s: float | None = None
+        """How late the cycle was that stopped the run (``[timing] max_behind_s``)."""
+        self.probe = probe
+        self.refused = False
+        """The capacity probe of the run's first second stopped it."""
 
     def run(self) -> None:
         """Every cycle of the run, each at its deadline (real time) or at once (lockstep)."""
@@ -354,9 +407,18 @@ class _RunLoop:
             else None
         )
         stop = self.stop
+        max_behind_s = math.inf if self.max_behind_s is None else self.max_behind_s
+        probe = self.probe
+        probe_cycle = -1 if probe is None else round(PROBE_S / rig.dt_s)
         for k in range(self.cycles):
-            timer.wait(k, idle)
+            lateness = timer.wait(k, idle)
             stop.check()  # a Ctrl-C or SIGTERM stops the run here, between two cycles
+            if lateness > max_behind_s:
+                self.fell_behind_s = lateness  # behind beyond recovery: the run has failed
+                break
+            if k == probe_cycle and probe is not None and not probe.judge(self, lateness):
+                self.refused = True
+                break
             result = rig.cycle(k)
             if result.events:
                 self._on_events(result.events)
@@ -373,11 +435,16 @@ class _RunLoop:
                     self._side_tasks.extend(self.vehicle.due_sends(now))
             if self.monitor is not None and step % self.monitor_every == 0:
                 self._queue_monitor(self.monitor)
+            timer.work_done()
             if self.progress is not None:
-                self.progress.update(result.t_s, rig)
+                self.progress.update(result.t_s, rig, self._recent_load)
             self._use_slack(step)
             self.completed = step
             timer.finish(k)
+
+    def _recent_load(self) -> float:
+        """p99 load of the recent cycles (the progress line's figure)."""
+        return self.timer.stats(last=_MONITOR_TIMING_WINDOW).load_p99
 
     def _use_slack(self, step: int) -> None:
         """Work that may wait, done until shortly before the next deadline (in lockstep the
@@ -586,6 +653,7 @@ def _summary(
 ) -> dict[str, Any]:
     wall_time_s, cpu_time_s = times_s
     stats = loop.timer.stats()
+    execution_us = loop.timer.execution_us()
     latency: dict[str, Any] = {}
     applied: dict[str, Any] = {}
     histograms: dict[str, Any] = {}
@@ -614,6 +682,7 @@ def _summary(
         "latency_us": latency,
         "latency_applied_us": applied,
         "latency_hist": histograms,
+        "execution_hist": histogram(execution_us) if execution_us.size else {},
         "events": loop.events,
         "transients": loop.transients,
         "detection_time_s": loop.fault_detection_s,
@@ -626,3 +695,27 @@ def _summary(
             "rejects": rig.receiver_counters(),
         },
     }
+
+
+class _CapacityProbe:
+    """The capacity check of a run whose lanes compute elsewhere: made on the run's first
+    ``PROBE_S``, from the bench's own cycles and the lanes' reported step loads."""
+
+    def __init__(self, max_load: float, force: bool) -> None:
+        self._max_load = max_load
+        self._force = force
+        self.check: CapacityCheck | None = None
+
+    def judge(self, loop: _RunLoop, lateness_s: float) -> bool:
+        """Measure and judge; False when the run should stop (it does not fit, not forced)."""
+        timer = loop.timer
+        self.check = CapacityCheck.from_stats(
+            f"first {PROBE_S:g} s of the run",
+            timer.stats(),
+            loop.completed,
+            self._max_load,
+            forced=self._force,
+            lane_loads=loop.rig.lane_loads(),
+            behind_periods=lateness_s / timer.period_s,
+        )
+        return self.check.fits or self._force

@@ -16,7 +16,7 @@ import numpy as np
 
 from bench.recording import read_signals
 from bench.runner.damping import ModeEstimate, measure_mode
-from bench.scenario.model import Scenario
+from bench.scenario.model import RunMode, Scenario
 from bench.scenario.pilot_inputs import Axis
 
 if TYPE_CHECKING:
@@ -28,6 +28,13 @@ DAMPING_WINDOW_S = 3.0
 DAMPING_SETTLE_S = 0.5
 _AXIS_OF_SIGNAL = {"q": Axis.PITCH, "p": Axis.ROLL, "r": Axis.YAW}
 _DETECTION_KINDS = ("lane_failed", "passive_failure")
+TIMING_CRITERIA = frozenset({"max_overruns", "max_overrun_fraction", "max_lateness_periods"})
+"""The criteria on how well the run kept its deadlines (the host's share of a verdict)."""
+DEFAULT_MAX_OVERRUN_FRACTION = 0.01
+"""A real-time scenario that names no timing criterion may overrun in 1 % of its cycles..."""
+DEFAULT_MAX_LATENESS_PERIODS = 10.0
+"""...and start no cycle more than 10 periods late: a real-time run that loses real time never
+passes."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -154,19 +161,7 @@ def judge(
         results.append(
             _criterion("max_detection_time_s", worst, criteria.max_detection_time_s, upper=True)
         )
-    if criteria.max_overruns is not None:
-        overruns = float(loop.timer.overruns)
-        cycles = max(loop.completed, 1)
-        busy = (
-            f"{overruns:.0f} of {loop.completed} cycles ({overruns / cycles:.1%}) ended after "
-            f"the next deadline, {loop.timer.overruns_machine} of them the machine's (the "
-            "process off the CPU or woken late), the others on the CPU past the deadline (too "
-            "much work, or a CPU slowed by a busy host); on a busy or shared machine "
-            "`hilbench bench --only lateness` shows how late an empty loop runs there"
-        )
-        results.append(
-            _criterion("max_overruns", overruns, criteria.max_overruns, upper=True, why_failed=busy)
-        )
+    results.extend(_timing_criteria(scenario, loop))
     if criteria.max_latency_p99_us is not None:
         worst_p99 = max(
             (rig.latency.stats(lane).p99_s * 1e6 for lane in rig.lanes), default=math.inf
@@ -181,3 +176,72 @@ def judge(
         results.append(_criterion(f"forbid_event:{kind}", float(kinds.count(kind)), 0, True))
     verdict = "pass" if all(result["passed"] for result in results) else "fail"
     return Judgement(verdict, results, comparison)
+
+
+def _timing_criteria(scenario: Scenario, loop: _RunLoop) -> list[dict[str, Any]]:
+    """The overrun and lateness criteria; a real-time run naming none gets the defaults, and
+    one that fell behind beyond recovery (``[timing] max_behind_s``) fails."""
+    criteria = scenario.criteria
+    timer = loop.timer
+    cycles = max(loop.completed, 1)
+    overruns = float(timer.overruns)
+    fraction = criteria.max_overrun_fraction
+    periods = criteria.max_lateness_periods
+    named = criteria.max_overruns is not None or fraction is not None or periods is not None
+    default_note = ""
+    if loop.mode is RunMode.REALTIME and not named:
+        fraction, periods = DEFAULT_MAX_OVERRUN_FRACTION, DEFAULT_MAX_LATENESS_PERIODS
+        default_note = "the default of a real-time run that names no timing criterion; "
+    busy = (
+        f"{overruns:.0f} of {loop.completed} cycles ({overruns / cycles:.1%}) ended after "
+        f"the next deadline, {timer.overruns_machine} of them the machine's (the "
+        "process off the CPU or woken late), the others on the CPU past the deadline (too "
+        "much work, or a CPU slowed by a busy host); on a busy or shared machine "
+        "`hilbench bench --only lateness` shows how late an empty loop runs there"
+    )
+    results: list[dict[str, Any]] = []
+    if criteria.max_overruns is not None:
+        results.append(
+            _criterion("max_overruns", overruns, criteria.max_overruns, upper=True, why_failed=busy)
+        )
+    if fraction is not None:
+        results.append(
+            _criterion(
+                "max_overrun_fraction",
+                overruns / cycles,
+                fraction,
+                upper=True,
+                why_failed=default_note + busy,
+            )
+        )
+    if periods is not None:
+        late = timer.stats().max_us * 1e-6 / timer.period_s
+        results.append(
+            _criterion(
+                "max_lateness_periods",
+                late,
+                periods,
+                upper=True,
+                why_failed=(
+                    f"{default_note}a cycle started {late:.1f} periods late "
+                    f"({late * timer.period_s * 1e3:.1f} ms): the run lost real time"
+                ),
+            )
+        )
+    if loop.fell_behind_s is not None:
+        results.append(
+            {
+                "name": "kept_real_time",
+                "value": loop.fell_behind_s,
+                "limit": scenario.timing.max_behind_s,
+                "passed": False,
+                "note": (
+                    f"stopped at t = {loop.completed * timer.period_s:.3f} s: a cycle started "
+                    f"{loop.fell_behind_s:.3f} s late, beyond [timing] max_behind_s = "
+                    f"{scenario.timing.max_behind_s:g} s; the host cannot hold this "
+                    "scenario's rate (try --lockstep, a lower plant_hz, or "
+                    '[timing] on_overload = "continue" to fly on)'
+                ),
+            }
+        )
+    return results

@@ -23,9 +23,11 @@ from bench.scenario.model import (
     Criteria,
     LaneHosting,
     MavlinkSettings,
+    OverloadAction,
     Rates,
     RunMode,
     Scenario,
+    TimingSettings,
     ZenohSettings,
 )
 from bench.scenario.pilot_inputs import Axis, PilotInput, WaveformKind
@@ -97,6 +99,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     inputs = tuple(_pilot_input(table) for table in root.tables("inputs"))
     faults = tuple(_fault(table, duration_s, lanes) for table in root.tables("faults"))
     criteria = _criteria(root.table("criteria"))
+    timing = _timing(root.table("timing"))
     fcc = root.table("fcc").raw()
     ahrs = _ahrs(root.table("ahrs"))
     root.finish()
@@ -115,6 +118,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         mavlink=mavlink,
         zenoh=zenoh,
         criteria=criteria,
+        timing=timing,
         inputs=inputs,
         faults=faults,
         compare_without_sas=compare_without_sas,
@@ -254,6 +258,8 @@ def _criteria(table: TomlTable) -> Criteria:
         max_transient_nz_g=table.optional_number("max_transient_nz_g"),
         max_detection_time_s=table.optional_number("max_detection_time_s", positive=True),
         max_overruns=maybe_int("max_overruns"),
+        max_overrun_fraction=_fraction(table, "max_overrun_fraction"),
+        max_lateness_periods=table.optional_number("max_lateness_periods", positive=True),
         max_latency_p99_us=table.optional_number("max_latency_p99_us", positive=True),
         damping_signal=table.string("damping_signal", "q", choices=("q", "p", "r")),
         expect_events=table.strings("expect_events", ()),
@@ -261,6 +267,27 @@ def _criteria(table: TomlTable) -> Criteria:
     )
     table.finish()
     return criteria
+
+
+def _fraction(table: TomlTable, key: str) -> float | None:
+    """An optional number from 0 to 1."""
+    if not table.has(key):
+        return None
+    return table.number(key, minimum=0.0, maximum=1.0)
+
+
+def _timing(table: TomlTable) -> TimingSettings:
+    """``[timing]``: the capacity check's load limit and what an overloaded run does."""
+    defaults = TimingSettings()
+    settings = TimingSettings(
+        max_load=table.number("max_load", defaults.max_load, positive=True, maximum=1.0),
+        on_overload=OverloadAction(
+            table.string("on_overload", defaults.on_overload, choices=tuple(OverloadAction))
+        ),
+        max_behind_s=table.number("max_behind_s", defaults.max_behind_s, positive=True),
+    )
+    table.finish()
+    return settings
 
 
 def _ahrs(table: TomlTable) -> AhrsLaneConfig:

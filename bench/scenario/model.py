@@ -80,6 +80,28 @@ class ZenohSettings:
     connect: tuple[str, ...] = ()
 
 
+class OverloadAction(StrEnum):
+    """What a real-time run does when it falls behind beyond recovery."""
+
+    STOP = "stop"
+    CONTINUE = "continue"
+
+
+@dataclass(frozen=True, slots=True)
+class TimingSettings:
+    """Real-time headroom: the capacity check before the clock starts and the overload rule.
+
+    ``max_load``: the run does not start when the measured p99 execution time of a cycle is
+    above this fraction of the period. ``max_behind_s``: a cycle that starts this late means
+    the run has fallen behind beyond recovery; ``on_overload`` says whether it then stops
+    (verdict ``fail``) or carries on (and is judged as usual).
+    """
+
+    max_load: float = 0.7
+    on_overload: OverloadAction = OverloadAction.STOP
+    max_behind_s: float = 0.5
+
+
 @dataclass(frozen=True, slots=True)
 class Criteria:
     """Pass criteria; ``None`` means not judged."""
@@ -91,6 +113,8 @@ class Criteria:
     max_transient_nz_g: float | None = None
     max_detection_time_s: float | None = None
     max_overruns: int | None = None
+    max_overrun_fraction: float | None = None
+    max_lateness_periods: float | None = None
     max_latency_p99_us: float | None = None
     damping_signal: str = "q"
     expect_events: tuple[str, ...] = ()
@@ -115,6 +139,7 @@ class Scenario:
     mavlink: MavlinkSettings
     zenoh: ZenohSettings
     criteria: Criteria
+    timing: TimingSettings = field(default_factory=TimingSettings)
     inputs: tuple[PilotInput, ...] = ()
     faults: tuple[ScheduledFault, ...] = ()
     compare_without_sas: bool = False

@@ -7,11 +7,14 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 from lane_support import free_tcp_port
 
 from bench.paths import configs_dir
 from bench.runner.run import RunOptions
+from bench.runner.verdict import TIMING_CRITERIA
+from bench.scenario.model import OverloadAction
 from links.errors import LinkConfigurationError
 from links.zenoh.monitor import MonitorSubscriber
 
@@ -75,13 +78,25 @@ def subscribe_when_up(endpoint: str, run: str, timeout_s: float = 30.0) -> Monit
 
 
 def options(tmp_path: Path, endpoint: str) -> RunOptions:
-    """Real time as the scenario says, zenoh on ``endpoint``, MAVLink to a free port, no report."""
+    """Real time as the scenario says, zenoh on ``endpoint``, MAVLink to a free port, no report;
+    flown to the end whatever the host's speed (no capacity refusal, no stop when behind): these
+    tests judge what the lanes do, the timing criteria judge the host."""
     return RunOptions(
         out=tmp_path / "run",
         zenoh_endpoint=endpoint,
         mavlink_url=f"udpout:127.0.0.1:{free_udp_port()}",
         report=False,
+        force=True,
+        on_overload=OverloadAction.CONTINUE,
     )
+
+
+def untimed_failures(summary: dict[str, Any]) -> list[dict[str, Any]]:
+    """The failed criteria other than the timing ones (which judge the host, not the lanes);
+    raises if the run was not judged on timing at all."""
+    criteria = summary["criteria"]
+    assert any(c["name"] in TIMING_CRITERIA for c in criteria), criteria
+    return [c for c in criteria if not c["passed"] and c["name"] not in TIMING_CRITERIA]
 
 
 __all__ = [
@@ -92,5 +107,6 @@ __all__ = [
     "options",
     "start_bench",
     "subscribe_when_up",
+    "untimed_failures",
     "variant",
 ]

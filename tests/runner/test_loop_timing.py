@@ -3,6 +3,8 @@ and the catch-up after; the rest ran on the CPU past the deadline."""
 
 from __future__ import annotations
 
+import pytest
+
 from bench.clock import SimClock
 from bench.runner.loop_timing import LoopTimer
 
@@ -80,3 +82,44 @@ def test_a_late_wake_up_is_the_machines_and_a_fresh_chain_is_judged_anew() -> No
     machine.work(1.2 * PERIOD)
     assert timer.finish(3)
     assert (timer.overruns, timer.overruns_machine) == (2, 1)
+
+
+def test_execution_time_is_the_cycles_own_work_and_its_load_the_share_of_the_period() -> None:
+    machine = _Machine()
+    timer = LoopTimer(
+        machine.clock, PERIOD, 10, cpu_time=lambda: machine.cpu_s, work_clock=machine.clock.now
+    )
+    works = (0.3, 0.5, 1.4, 0.2)
+    for k, work in enumerate(works):
+        timer.wait(k)
+        machine.work(work * PERIOD)
+        assert timer.work_done() == pytest.approx(work * PERIOD)
+        machine.stall(0.05 * PERIOD)  # the slack's work: not the cycle's execution time
+        timer.finish(k)
+    stats = timer.stats()
+    recorded = [value / (PERIOD * 1e6) for value in timer.execution_us()]
+    assert recorded == pytest.approx(list(works))
+    assert stats.execution_us.max == pytest.approx(1.4 * PERIOD * 1e6)
+    assert stats.execution_cpu_us.max == pytest.approx(1.4 * PERIOD * 1e6)
+    assert stats.load_p50 == pytest.approx(stats.execution_us.p50 / (PERIOD * 1e6))
+    assert stats.load_p99 > 1.0  # the 1.4-period cycle
+    assert timer.overruns == 1  # only the cycle whose work ran past the next deadline
+    # the cycle after it started late by what its work took beyond the period (and the slack)
+    assert stats.max_us == pytest.approx((1.4 + 0.05 - 1.0) * PERIOD * 1e6)
+    # a window leaves out the first cycles
+    assert timer.stats(skip=3).execution_us.p50 == pytest.approx(0.2 * PERIOD * 1e6)
+
+
+def test_a_stall_counts_in_the_wall_execution_time_but_not_in_the_cpu_one() -> None:
+    machine = _Machine()
+    timer = LoopTimer(
+        machine.clock, PERIOD, 4, cpu_time=lambda: machine.cpu_s, work_clock=machine.clock.now
+    )
+    timer.wait(0)
+    machine.work(0.2 * PERIOD)
+    machine.stall(0.6 * PERIOD)  # another process had the CPU
+    timer.work_done()
+    timer.finish(0)
+    stats = timer.stats()
+    assert stats.execution_us.p50 == pytest.approx(0.8 * PERIOD * 1e6)
+    assert stats.execution_cpu_us.p50 == pytest.approx(0.2 * PERIOD * 1e6)

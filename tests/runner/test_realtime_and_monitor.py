@@ -17,6 +17,7 @@ import pytest
 from bench.paths import configs_dir
 from bench.recording.readers import read_signals
 from bench.runner.run import WARM_UP_S, RunOptions, run_scenario
+from bench.runner.verdict import TIMING_CRITERIA
 from bench.scenario.loader import load_scenario
 from bench.scenario.model import RunMode
 
@@ -84,7 +85,13 @@ def test_monitor_in_another_process_sees_timing_votes_events_transients(
         )
         time.sleep(1.0)  # let the monitor process start; it waits for the bench either way
         outcome = run_scenario(load_scenario(monitored_scenario(tmp_path)), options)
-        assert outcome.summary["verdict"] == "pass"
+        # what the monitor shows is checked here; the timing criteria judge the host
+        failed = [
+            c
+            for c in outcome.summary["criteria"]
+            if not c["passed"] and c["name"] not in TIMING_CRITERIA
+        ]
+        assert not failed, failed
         out, err = monitor.communicate(timeout=30)
     finally:
         monitor.kill()

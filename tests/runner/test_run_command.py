@@ -134,7 +134,8 @@ def test_a_run_folder_has_every_output(
 def test_a_run_that_overruns_says_how_many_cycles_and_how_to_check_the_machine(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    """At 10 kHz the AHRS cycle alone outlasts its 0.1 ms period: overruns are certain."""
+    """At 10 kHz the AHRS cycle alone outlasts its 0.1 ms period: overruns are certain (the
+    capacity check would refuse the run: --force flies it)."""
     text = (configs_dir() / "scenarios" / "triplex_pitch_sas.toml").read_text()
     for old, new in (
         ("plant_hz = 1000", "plant_hz = 10000"),
@@ -145,7 +146,7 @@ def test_a_run_that_overruns_says_how_many_cycles_and_how_to_check_the_machine(
     path = tmp_path / "overrun.toml"
     path.write_text(text)
     argv = ["run", str(path), "--realtime", "--duration", "0.3", "--out", str(tmp_path / "run")]
-    code = main([*argv, "--no-zenoh", "--no-mavlink", "--no-report"])
+    code = main([*argv, "--force", "--no-zenoh", "--no-mavlink", "--no-report"])
     out = capsys.readouterr().out
     assert code == 1
     line = next(line for line in out.splitlines() if "max_overruns" in line)
