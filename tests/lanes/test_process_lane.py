@@ -24,6 +24,7 @@ from links.can.canaerospace import LaneEncoder
 from links.can.idmap import load_id_map
 from links.can.integrity import LaneReceiver
 from links.can.latency import LatencyTracker
+from links.messages import SurfaceCommand
 from links.zenoh.monitor import MonitorMessage, MonitorSubscriber
 from plant.aircraft import load_aircraft
 from plant.state import Surfaces
@@ -80,12 +81,17 @@ def _fly(
     return seq
 
 
+WAIT_LIMIT_S = 30.0
+"""Upper bound of every wait on the lane: reached only when the behaviour is broken (a busy
+or slow host slows the lane and the test's loop alike, never by this much)."""
+
+
 def _fly_until_answered(
     buses: dict[str, can.BusABC],
     answers: int,
     tracker: LatencyTracker,
     receiver: LaneReceiver,
-    limit_s: float = 10.0,
+    limit_s: float = WAIT_LIMIT_S,
 ) -> int:
     """Fly in 0.1 s steps until lane B answered ``answers`` more samples (or ``limit_s``
     passed: a busy machine slows the lane and this loop alike); returns how many it did."""
@@ -94,6 +100,28 @@ def _fly_until_answered(
     while tracker.stats("B").n - before < answers and time.monotonic() < deadline:
         _fly(buses, 0.1, tracker, receiver)
     return tracker.stats("B").n - before
+
+
+def _fly_until_commanded(
+    buses: dict[str, can.BusABC],
+    eta_rad: float,
+    tracker: LatencyTracker,
+    receiver: LaneReceiver,
+    limit_s: float = WAIT_LIMIT_S,
+) -> SurfaceCommand | None:
+    """Fly in 0.1 s steps until lane B's latest command (fresh: the lane may lag behind the
+    samples on a busy host, and a command older than 0.1 s is stale) asks for ``eta_rad``, or
+    ``limit_s`` passed; returns the last fresh command seen (None if there was none)."""
+    seen: SurfaceCommand | None = None
+    deadline = time.monotonic() + limit_s
+    while time.monotonic() < deadline:
+        _fly(buses, 0.1, tracker, receiver)
+        command = receiver.latest_command(time.monotonic())
+        if command is not None:
+            seen = command
+            if command.surfaces.eta_rad == pytest.approx(eta_rad, abs=1e-6):
+                break
+    return seen
 
 
 @dataclass
@@ -131,14 +159,15 @@ def test_lane_answers_with_traced_commands_and_reports_health(
     supervisor, tracker, receiver = lane_b.supervisor, lane_b.tracker, lane_b.receiver
     pid = supervisor.pids()["B"]
     assert _fly_until_answered(buses, 51, tracker, receiver) > 50  # traced to our samples
-    command = receiver.latest_command(time.monotonic())
-    assert command is not None
     # eta = pilot - G_q q with G_q = 0.12 deg per deg/s (the scenario's gain)
     expected = PILOT.eta_rad - 0.12 * Q_RAD_S
+    command = _fly_until_commanded(buses, expected, tracker, receiver)
+    assert command is not None
     assert command.surfaces.eta_rad == pytest.approx(expected, abs=1e-6)
     assert 0.0 < tracker.stats("B").p50_s < 0.1
     message = lane_b.health.wait_for(
-        lambda m: m.name == health_name("B") and m.payload.get("report") is not None, 5.0
+        lambda m: m.name == health_name("B") and m.payload.get("report") is not None,
+        WAIT_LIMIT_S,
     )
     assert message is not None
     assert message.payload["pid"] == pid
@@ -154,21 +183,31 @@ def test_parameter_changes_reach_the_lane_and_bad_ones_are_counted(
 ) -> None:
     tracker, receiver = lane_b.tracker, lane_b.receiver
     with ParameterSender(endpoint, "lanetest") as sender:
-        _fly(buses, 0.3, tracker, receiver)
+        # the lane flies on the scenario's gain first (its first commands may take a while on
+        # a busy host: wait for them rather than for a fixed time)
+        before = _fly_until_commanded(buses, PILOT.eta_rad - 0.12 * Q_RAD_S, tracker, receiver)
+        assert before is not None
+        assert before.surfaces.eta_rad == pytest.approx(PILOT.eta_rad - 0.12 * Q_RAD_S, abs=1e-6)
         sender.send("SAS_Q_GAIN1", 0.3)
         sender.send("SAS_Q_GAIN1", 99.0)  # beyond the gearing limit: refused by the lane
         sender.send("NO_SUCH_PARAM", 1.0)  # refused
         sender.publish_raw(b"not json")  # malformed: counted, dropped
-        _fly(buses, 0.7, tracker, receiver)
-    command = receiver.latest_command(time.monotonic())
+        expected = PILOT.eta_rad - 0.3 * Q_RAD_S  # the change applied, the refused one not
+        command = _fly_until_commanded(buses, expected, tracker, receiver)
     assert command is not None
-    assert command.surfaces.eta_rad == pytest.approx(PILOT.eta_rad - 0.3 * Q_RAD_S, abs=1e-6)
+    assert command.surfaces.eta_rad == pytest.approx(expected, abs=1e-6)
 
     def counted(m: MonitorMessage) -> bool:
+        # the lane counts the refusals at its steps, the malformed message as it arrives, and
+        # reports its counters every 20 cycles: wait for a report after all four
         params = m.payload.get("params") or {}
-        return m.name == health_name("B") and params.get("refused") == 2
+        return (
+            m.name == health_name("B")
+            and params.get("refused") == 2
+            and params.get("invalid") == 1
+        )
 
-    message = lane_b.health.wait_for(counted, 5.0)
+    message = lane_b.health.wait_for(counted, WAIT_LIMIT_S)
     assert message is not None
     assert message.payload["params"] == {"applied": 1, "refused": 2, "invalid": 1}
     assert message.payload["gains"]["SAS_Q_GAIN1"] == pytest.approx(0.3)
@@ -178,25 +217,37 @@ def test_sigstop_silences_the_lane_and_sigcont_resumes_without_a_burst(
     buses: dict[str, can.BusABC], lane_b: LaneB
 ) -> None:
     supervisor, tracker, receiver = lane_b.supervisor, lane_b.tracker, lane_b.receiver
-    _fly(buses, 0.5, tracker, receiver)
+    assert _fly_until_answered(buses, 30, tracker, receiver) >= 30  # it answers
     supervisor.hang("B")
-    _fly(buses, 0.3, tracker, receiver)  # commands already in flight still land
+    stopped_at = time.monotonic()
+    # commands already in flight still land (later on a busy host, where this side reads
+    # late): wait for a 0.3 s window with nothing new, which a lane that keeps sending
+    # never gives
+    deadline = stopped_at + WAIT_LIMIT_S
     settled = tracker.stats("B").n
+    while True:
+        _fly(buses, 0.3, tracker, receiver)
+        if tracker.stats("B").n == settled or time.monotonic() > deadline:
+            break
+        settled = tracker.stats("B").n
     _fly(buses, 0.5, tracker, receiver)
     during = tracker.stats("B").n - settled
     assert supervisor.alive("B") and supervisor.stopped("B")
     assert during == 0  # a stopped lane sends nothing new
+    stopped_s = time.monotonic() - stopped_at
     supervisor.resume("B")
     assert _fly_until_answered(buses, 30, tracker, receiver) >= 30  # it answers again
     assert receiver.counters()["code_repeat"] == 0
 
-    # the periods of the 0.8 s it was stopped were skipped, not caught up in a burst
-    stopped_periods = 0.75 * load_scenario(SCENARIO).rates.fcc_hz
+    # the periods of the (at least 0.8 s) it was stopped were skipped, not caught up in a
+    # burst: the lane's gap from its last step before SIGSTOP to its first after SIGCONT
+    # spans stopped_s, so all its periods but the two at its ends count as skipped
+    stopped_periods = stopped_s * load_scenario(SCENARIO).rates.fcc_hz - 2
 
     def skipped_them(m: MonitorMessage) -> bool:
         return m.name == health_name("B") and m.payload.get("skipped", 0) >= stopped_periods
 
-    assert lane_b.health.wait_for(skipped_them, 5.0) is not None
+    assert lane_b.health.wait_for(skipped_them, WAIT_LIMIT_S) is not None
 
 
 def test_sigkill_and_parent_death_leave_no_process(
