@@ -3,8 +3,9 @@
 One block-diagonal continuous model, states ``[long..., v, p, r, phi, psi]`` and inputs
 ``[eta, xi, zeta]``. The longitudinal block is the 4-state ``[u, w, q, theta]`` model from
 derivatives, or, for a ``[short_period]`` book aircraft, ``[alpha, q, theta]`` (constant
-speed, ``theta' = q``). It is discretised (ZOH) once per ``dt`` and cached; a step is numpy
-matrix products and a few ``math`` calls, python-control never runs in the loop.
+speed, ``theta' = q``). It is built in numpy and discretised (ZOH) once per ``dt``, kept in
+the plant and in the disk cache (``plant.model_cache``: with it warm, python-control is not
+imported at all); a step is numpy matrix products and a few ``math`` calls.
 
 Derived outputs (``plant.state.AircraftState``), all to first order in the perturbations:
 
@@ -23,40 +24,40 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
 from numpy.typing import NDArray
 
 from plant.aircraft import Aircraft
-from plant.discrete import ZohStepper
+from plant.discrete import zoh_discretise
 from plant.errors import ModelError
-from plant.lateral import lateral_state_space
-from plant.longitudinal import longitudinal_state_space
-from plant.short_period import book_state_space
+from plant.lateral import lateral_a_b
+from plant.longitudinal import longitudinal_a_b
+from plant.short_period import book_a_b
 from plant.state import GRAVITY_M_S2, AircraftState, Surfaces
+
+if TYPE_CHECKING:
+    import control
 
 FloatArray = NDArray[np.float64]
 
 
-def combined_state_space(aircraft: Aircraft) -> tuple[control.StateSpace, tuple[str, ...]]:
-    """The plant's continuous model and its state names, outputs = states."""
+def combined_a_b(aircraft: Aircraft) -> tuple[FloatArray, FloatArray, tuple[str, ...]]:
+    """The plant's continuous ``(A, B)`` and its state names, in numpy alone."""
     if aircraft.longitudinal is not None:
-        long_ss = longitudinal_state_space(aircraft.mass, aircraft.trim, aircraft.longitudinal)
-        a_long = np.asarray(long_ss.A)
-        b_long = np.asarray(long_ss.B)
+        a_long, b_long = longitudinal_a_b(aircraft.mass, aircraft.trim, aircraft.longitudinal)
         long_names: tuple[str, ...] = ("u", "w", "q", "theta")
     elif aircraft.short_period is not None:
-        book = book_state_space(aircraft.short_period)
+        a_book, b_book = book_a_b(aircraft.short_period)
         a_long = np.zeros((3, 3))
-        a_long[:2, :2] = np.asarray(book.A)
+        a_long[:2, :2] = a_book
         a_long[2, 1] = 1.0
-        b_long = np.vstack([np.asarray(book.B), np.zeros((1, 1))])
+        b_long = np.vstack([b_book, np.zeros((1, 1))])
         long_names = ("alpha", "q", "theta")
     else:
         raise ModelError(f"{aircraft.name}: no longitudinal model")
-    lat = lateral_state_space(aircraft.mass, aircraft.trim, aircraft.lateral, with_heading=True)
-    a_lat, b_lat = np.asarray(lat.A), np.asarray(lat.B)
+    a_lat, b_lat = lateral_a_b(aircraft.mass, aircraft.trim, aircraft.lateral, with_heading=True)
     nl, nt = a_long.shape[0], a_long.shape[0] + a_lat.shape[0]
     a = np.zeros((nt, nt))
     b = np.zeros((nt, 3))
@@ -65,6 +66,15 @@ def combined_state_space(aircraft: Aircraft) -> tuple[control.StateSpace, tuple[
     b[:nl, 0:1] = b_long
     b[nl:, 1:3] = b_lat
     names = (*long_names, "v", "p", "r", "phi", "psi")
+    return a, b, names
+
+
+def combined_state_space(aircraft: Aircraft) -> tuple[control.StateSpace, tuple[str, ...]]:
+    """The plant's continuous model and its state names, outputs = states."""
+    import control
+
+    a, b, names = combined_a_b(aircraft)
+    nt = a.shape[0]
     return control.ss(a, b, np.eye(nt), np.zeros((nt, 3))), names
 
 
@@ -80,10 +90,7 @@ class AircraftPlant:
     def __init__(self, aircraft: Aircraft, dt_s: float) -> None:
         self.aircraft = aircraft
         self.dt_s = dt_s
-        system, self.state_names = combined_state_space(aircraft)
-        self._system = system
-        self._a: FloatArray = np.asarray(system.A, dtype=np.float64)
-        self._b: FloatArray = np.asarray(system.B, dtype=np.float64)
+        self._a, self._b, self.state_names = combined_a_b(aircraft)
         self._steppers: dict[float, FloatArray] = {}
         self._stepper(dt_s)
         self._book = aircraft.longitudinal is None
@@ -103,9 +110,10 @@ class AircraftPlant:
         gives the next state and its derivative (for the accelerations) at once."""
         step = self._steppers.get(dt_s)
         if step is None:
-            zoh = ZohStepper(self._system, dt_s)
             a, b = self._a, self._b
-            step = np.block([[zoh.ad, zoh.bd], [a @ zoh.ad, a @ zoh.bd + b]])
+            n, m = b.shape
+            ad, bd, _, _ = zoh_discretise(a, b, np.eye(n), np.zeros((n, m)), dt_s)
+            step = np.block([[ad, bd], [a @ ad, a @ bd + b]])
             self._steppers[dt_s] = step
         return step
 

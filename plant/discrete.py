@@ -1,18 +1,46 @@
 """Exact zero-order-hold discretisation and a numpy stepper for linear models.
 
-The discretisation is done once per ``dt`` (python-control's ``StateSpace.sample``), outside
-the hot loop; each step is then two small matrix-vector products in numpy.
+The discretisation (python-control's ``StateSpace.sample``) is done once per model and ``dt``,
+outside the hot loop, and kept in the disk cache of :mod:`plant.model_cache`: with the cache
+warm, python-control is not even imported. Each step is then two small matrix-vector products
+in numpy.
 """
 
 from __future__ import annotations
 
-import control
+from typing import TYPE_CHECKING
+
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from plant.errors import ModelError
+from plant.model_cache import StateSpaceMatrices, cached_state_space
+
+if TYPE_CHECKING:
+    import control
 
 FloatArray = NDArray[np.float64]
+
+
+def zoh_discretise(
+    a: ArrayLike, b: ArrayLike, c: ArrayLike, d: ArrayLike, dt_s: float
+) -> StateSpaceMatrices:
+    """``(Ad, Bd, C, D)`` of ``x' = A x + B u, y = C x + D u`` with ``u`` held over ``dt_s``.
+
+    Cached on disk; a miss imports python-control and runs ``StateSpace.sample(dt, "zoh")``.
+    """
+    if not (dt_s > 0.0 and np.isfinite(dt_s)):
+        raise ModelError(f"step length must be a positive finite number, got {dt_s!r}")
+    dt = float(dt_s)
+    continuous = tuple(np.asarray(m, dtype=np.float64) for m in (a, b, c, d))
+
+    def sample() -> tuple[FloatArray, ...]:
+        import control
+
+        discrete = control.ss(*continuous).sample(dt, method="zoh")
+        return discrete.A, discrete.B, discrete.C, discrete.D
+
+    return cached_state_space(f"zoh dt={dt!r}", continuous, sample)
 
 
 class ZohStepper:
@@ -27,16 +55,14 @@ class ZohStepper:
     """
 
     def __init__(self, system: control.StateSpace, dt_s: float) -> None:
-        if not (dt_s > 0.0 and np.isfinite(dt_s)):
-            raise ModelError(f"step length must be a positive finite number, got {dt_s!r}")
+        import control  # the caller has it already: ``system`` is one of its objects
+
         if not control.isctime(system, strict=True):
             raise ModelError("ZohStepper needs a continuous-time system")
-        discrete = system.sample(dt_s, method="zoh")
         self.dt_s = dt_s
-        self.ad: FloatArray = np.asarray(discrete.A, dtype=np.float64)
-        self.bd: FloatArray = np.asarray(discrete.B, dtype=np.float64)
-        self.c: FloatArray = np.asarray(discrete.C, dtype=np.float64)
-        self.d: FloatArray = np.asarray(discrete.D, dtype=np.float64)
+        self.ad, self.bd, self.c, self.d = zoh_discretise(
+            system.A, system.B, system.C, system.D, dt_s
+        )
         self.x: FloatArray = np.zeros(self.ad.shape[0])
 
     def reset(self, x0: FloatArray | None = None) -> FloatArray:

@@ -12,26 +12,31 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
+from numpy.typing import NDArray
 
 from plant.aircraft import LateralDerivatives, MassProperties, Trim
 from plant.state import GRAVITY_M_S2
+
+if TYPE_CHECKING:
+    import control
 
 STATES = ("v", "p", "r", "phi")
 INPUTS = ("xi", "zeta")
 
 
-def lateral_state_space(
+def lateral_a_b(
     mass: MassProperties,
     trim: Trim,
     d: LateralDerivatives,
     *,
     with_heading: bool = False,
     g_m_s2: float = GRAVITY_M_S2,
-) -> control.StateSpace:
-    """``x' = A x + B [xi, zeta]``, ``x = [v, p, r, phi]`` (+ ``psi`` if ``with_heading``)."""
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``(A, B)`` of ``x' = A x + B [xi, zeta]``, ``x = [v, p, r, phi]`` (+ ``psi`` if
+    ``with_heading``), in numpy alone."""
     m, ix, iz = mass.m_kg, mass.Ix_kgm2, mass.Iz_kgm2
     u0, w0, th0 = trim.U0_m_s, trim.W0_m_s, trim.theta0_rad
     a = np.array(
@@ -55,6 +60,21 @@ def lateral_state_space(
             [[a, np.zeros((4, 1))], [np.array([[0.0, 0.0, 1.0 / math.cos(th0), 0.0]]), 0.0]]
         )
         b = np.vstack([b, np.zeros((1, 2))])
+    return a, b
+
+
+def lateral_state_space(
+    mass: MassProperties,
+    trim: Trim,
+    d: LateralDerivatives,
+    *,
+    with_heading: bool = False,
+    g_m_s2: float = GRAVITY_M_S2,
+) -> control.StateSpace:
+    """``x' = A x + B [xi, zeta]``, ``x = [v, p, r, phi]`` (+ ``psi`` if ``with_heading``)."""
+    import control
+
+    a, b = lateral_a_b(mass, trim, d, with_heading=with_heading, g_m_s2=g_m_s2)
     n = a.shape[0]
     return control.ss(a, b, np.eye(n), np.zeros((n, 2)))
 
@@ -71,6 +91,8 @@ class PureRoll:
         return self.p_ss_per_xi * xi_rad * (1.0 - math.exp(-t_s / self.T_R_s))
 
     def transfer_function(self) -> control.TransferFunction:
+        import control
+
         return control.tf([self.p_ss_per_xi], [self.T_R_s, 1.0])
 
 

@@ -9,14 +9,17 @@ as ``E x' = A' x + B' eta``. ``Zwdot`` and ``Mwdot`` put ``w'`` on the left: the
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
 from numpy.typing import NDArray
 
 from plant.aircraft import LongitudinalDerivatives, MassProperties, Trim
 from plant.errors import ModelError
 from plant.state import GRAVITY_M_S2
+
+if TYPE_CHECKING:
+    import control
 
 STATES = ("u", "w", "q", "theta")
 
@@ -56,6 +59,17 @@ def longitudinal_matrices(
     return e, a_prime, b_prime, a
 
 
+def longitudinal_a_b(
+    mass: MassProperties,
+    trim: Trim,
+    d: LongitudinalDerivatives,
+    g_m_s2: float = GRAVITY_M_S2,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``(A, B)`` of ``x' = A x + B eta``, ``x = [u, w, q, theta]``, in numpy alone."""
+    e, _, b_prime, a = longitudinal_matrices(mass, trim, d, g_m_s2)
+    return a, np.asarray(np.linalg.solve(e, b_prime), dtype=np.float64)
+
+
 def longitudinal_state_space(
     mass: MassProperties,
     trim: Trim,
@@ -63,6 +77,7 @@ def longitudinal_state_space(
     g_m_s2: float = GRAVITY_M_S2,
 ) -> control.StateSpace:
     """``x' = A x + B eta`` with ``x = [u, w, q, theta]`` (m/s, m/s, rad/s, rad), outputs = x."""
-    e, _, b_prime, a = longitudinal_matrices(mass, trim, d, g_m_s2)
-    b = np.linalg.solve(e, b_prime)
+    import control
+
+    a, b = longitudinal_a_b(mass, trim, d, g_m_s2)
     return control.ss(a, b, np.eye(4), np.zeros((4, 1)))

@@ -15,9 +15,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from plant.aircraft import Aircraft
-from plant.lateral import lateral_state_space
-from plant.longitudinal import longitudinal_state_space
-from plant.short_period import book_state_space
+from plant.lateral import lateral_a_b
+from plant.longitudinal import longitudinal_a_b
+from plant.short_period import book_a_b
 
 _ZERO = 1e-9
 
@@ -75,9 +75,9 @@ def longitudinal_modes(aircraft: Aircraft) -> list[Mode]:
     """Short period (and phugoid when the model has speed as a state)."""
     if aircraft.longitudinal is None:
         assert aircraft.short_period is not None
-        a = np.asarray(book_state_space(aircraft.short_period).A)
+        a, _ = book_a_b(aircraft.short_period)
         return [make_mode("short_period", _pairs_first(np.linalg.eigvals(a)))]
-    a = np.asarray(longitudinal_state_space(aircraft.mass, aircraft.trim, aircraft.longitudinal).A)
+    a, _ = longitudinal_a_b(aircraft.mass, aircraft.trim, aircraft.longitudinal)
     evs = sorted(_pairs_first(np.linalg.eigvals(a)), key=abs)
     modes = [make_mode("short_period", evs[-2:])]
     if len(evs) >= 4:
@@ -87,7 +87,7 @@ def longitudinal_modes(aircraft: Aircraft) -> list[Mode]:
 
 def lateral_modes(aircraft: Aircraft) -> list[Mode]:
     """Roll subsidence, Dutch roll and spiral from the 4-state lateral model."""
-    a = np.asarray(lateral_state_space(aircraft.mass, aircraft.trim, aircraft.lateral).A)
+    a, _ = lateral_a_b(aircraft.mass, aircraft.trim, aircraft.lateral)
     evs = _pairs_first(np.linalg.eigvals(a))
     complex_evs = [ev for ev in evs if abs(ev.imag) > _ZERO]
     real_evs = sorted((ev for ev in evs if abs(ev.imag) <= _ZERO), key=abs)

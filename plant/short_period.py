@@ -11,12 +11,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
+from numpy.typing import NDArray
 
 from plant.aircraft import Aircraft, LongitudinalDerivatives, MassProperties, ShortPeriodBook, Trim
 from plant.errors import ModelError
+
+if TYPE_CHECKING:
+    import control
 
 
 @dataclass(frozen=True, slots=True)
@@ -99,8 +103,8 @@ def short_period_coefficients(aircraft: Aircraft) -> ShortPeriodCoefficients:
     return coefficients_from_derivatives(aircraft.mass, aircraft.trim, aircraft.longitudinal)
 
 
-def book_state_space(book: ShortPeriodBook) -> control.StateSpace:
-    """States and outputs ``[alpha, q]`` (rad, rad/s), input ``[eta]`` (rad).
+def book_a_b(book: ShortPeriodBook) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``(A, B)`` of :func:`book_state_space`, in numpy alone.
 
     Realisation: ``alpha' = q - alpha/T2``, ``q' = -a alpha - q/T1 + K T2 eta`` with
     ``1/T1 = A1 - 1/T2`` and ``a = A2 - 1/(T1 T2)``, so that q/eta and alpha/eta are the
@@ -111,6 +115,15 @@ def book_state_space(book: ShortPeriodBook) -> control.StateSpace:
     m_alpha = book.A2 - inv_t1 * inv_t2
     a = np.array([[-inv_t2, 1.0], [-m_alpha, -inv_t1]])
     b = np.array([[0.0], [book.K * book.T2_s]])
+    return a, b
+
+
+def book_state_space(book: ShortPeriodBook) -> control.StateSpace:
+    """States and outputs ``[alpha, q]`` (rad, rad/s), input ``[eta]`` (rad), realising the
+    book's q/eta and alpha/eta exactly (see :func:`book_a_b`)."""
+    import control
+
+    a, b = book_a_b(book)
     return control.ss(a, b, np.eye(2), np.zeros((2, 1)))
 
 
@@ -130,17 +143,23 @@ def derivative_state_space(
     mass: MassProperties, trim: Trim, d: LongitudinalDerivatives
 ) -> control.StateSpace:
     """The constant-speed 2-state model from derivatives: states/outputs ``[alpha, q]``."""
+    import control
+
     a, b = _alpha_q_matrices(mass, trim, d)
     return control.ss(a, b.reshape(2, 1), np.eye(2), np.zeros((2, 1)))
 
 
 def q_over_eta(book: ShortPeriodBook) -> control.TransferFunction:
     """``K (1 + T2 s) / (s^2 + A1 s + A2)``."""
+    import control
+
     return control.tf([book.K * book.T2_s, book.K], [1.0, book.A1, book.A2])
 
 
 def alpha_over_eta(book: ShortPeriodBook) -> control.TransferFunction:
     """``K T2 / (s^2 + A1 s + A2)``."""
+    import control
+
     return control.tf([book.K * book.T2_s], [1.0, book.A1, book.A2])
 
 

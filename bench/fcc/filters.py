@@ -1,19 +1,20 @@
 """Discrete-time linear filters with explicit state, built once from continuous designs.
 
-python-control discretises at construction (or when a corner is changed); the per-step path
-is plain numpy, so the filters are cheap enough for the real-time loop.
+python-control discretises at construction (or when a corner is changed), through the disk
+cache of ``plant.model_cache``, so that with the cache warm it is not even imported; the
+per-step path is plain numpy, so the filters are cheap enough for the real-time loop.
 """
 
 from __future__ import annotations
 
 import math
 
-import control
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from bench.errors import FccConfigError
 from bench.fcc.config import NotchConfig
+from plant.model_cache import cached_state_space
 
 FloatArray = NDArray[np.float64]
 
@@ -21,27 +22,43 @@ FloatArray = NDArray[np.float64]
 class DiscreteFilter:
     """A SISO filter ``y = C x + D u; x ← A x + B u`` from a continuous transfer function.
 
-    ``method`` is ``"zoh"`` (exact for a sampled input held between samples) or ``"tustin"``
-    (with ``prewarp_rad_s``, exact at that one frequency: the right choice for notches).
+    ``numerator`` and ``denominator`` are its polynomials in ``s``, highest power first (as
+    ``control.tf`` takes them). ``method`` is ``"zoh"`` (exact for a sampled input held
+    between samples) or ``"tustin"`` (with ``prewarp_rad_s``, exact at that one frequency: the
+    right choice for notches).
     """
 
     def __init__(
         self,
-        continuous: control.TransferFunction,
+        numerator: ArrayLike,
+        denominator: ArrayLike,
         dt_s: float,
         method: str = "zoh",
         prewarp_rad_s: float | None = None,
     ) -> None:
         if not (math.isfinite(dt_s) and dt_s > 0.0):
             raise FccConfigError(f"filter dt_s: must be a finite number > 0, got {dt_s!r}")
-        discrete = control.ss(
-            control.sample_system(continuous, dt_s, method=method, prewarp_frequency=prewarp_rad_s)
-        )
+        num = np.asarray(numerator, dtype=np.float64)
+        den = np.asarray(denominator, dtype=np.float64)
+        dt = float(dt_s)
+        prewarp = None if prewarp_rad_s is None else float(prewarp_rad_s)
+
+        def sample() -> tuple[FloatArray, ...]:
+            import control
+
+            continuous = control.tf(num, den)
+            discrete = control.ss(
+                control.sample_system(continuous, dt, method=method, prewarp_frequency=prewarp)
+            )
+            return discrete.A, discrete.B, discrete.C, discrete.D
+
+        recipe = f"tf {method} dt={dt!r} prewarp={prewarp!r}"
+        a, b, c, d = cached_state_space(recipe, (num, den), sample)
         self.dt_s = dt_s
-        self._a: FloatArray = np.asarray(discrete.A, dtype=np.float64)
-        self._b: FloatArray = np.asarray(discrete.B, dtype=np.float64)[:, 0]
-        self._c: FloatArray = np.asarray(discrete.C, dtype=np.float64)[0, :]
-        self._d = float(np.asarray(discrete.D, dtype=np.float64)[0, 0])
+        self._a: FloatArray = a
+        self._b: FloatArray = b[:, 0]
+        self._c: FloatArray = c[0, :]
+        self._d = float(d[0, 0])
         self._x: FloatArray = np.zeros(self._a.shape[0])
 
     def reset(self, u: float = 0.0) -> None:
@@ -70,11 +87,15 @@ def check_below_nyquist(setting: str, freq_rad_s: float, dt_s: float) -> None:
 
 
 def washout_bandpass(washout_rad_s: float, cutoff_rad_s: float, dt_s: float) -> DiscreteFilter:
-    """``s / (s + ω_w) · ω_c / (s + ω_c)``: zero gain at DC, unity mid-band, ZOH-exact."""
+    """``s / (s + ω_w) · ω_c / (s + ω_c)``: zero gain at DC, unity mid-band, ZOH-exact.
+
+    The polynomials are those python-control's arithmetic on ``tf("s")`` gives, bit for bit:
+    ``ω_c s / ((s + ω_w)(s + ω_c))``, the denominator multiplied out as ``np.polymul`` does.
+    """
     check_below_nyquist("laws.yaw.cutoff_rad_s", cutoff_rad_s, dt_s)
-    s = control.tf("s")
-    design = s / (s + washout_rad_s) * cutoff_rad_s / (s + cutoff_rad_s)
-    return DiscreteFilter(design, dt_s, "zoh")
+    numerator = [cutoff_rad_s, 0.0]
+    denominator = np.polymul([1.0, washout_rad_s], [1.0, cutoff_rad_s])
+    return DiscreteFilter(numerator, denominator, dt_s, "zoh")
 
 
 def notch_filter(notch: NotchConfig, dt_s: float, setting: str) -> DiscreteFilter:
@@ -82,5 +103,6 @@ def notch_filter(notch: NotchConfig, dt_s: float, setting: str) -> DiscreteFilte
     check_below_nyquist(setting, notch.freq_rad_s, dt_s)
     w = notch.freq_rad_s
     zeta = notch.width_rad_s / (2.0 * w)
-    design = control.tf([1.0, 2.0 * notch.depth * zeta * w, w * w], [1.0, 2.0 * zeta * w, w * w])
-    return DiscreteFilter(design, dt_s, "tustin", prewarp_rad_s=w)
+    numerator = [1.0, 2.0 * notch.depth * zeta * w, w * w]
+    denominator = [1.0, 2.0 * zeta * w, w * w]
+    return DiscreteFilter(numerator, denominator, dt_s, "tustin", prewarp_rad_s=w)
