@@ -202,9 +202,7 @@ def test_parameter_changes_reach_the_lane_and_bad_ones_are_counted(
         # reports its counters every 20 cycles: wait for a report after all four
         params = m.payload.get("params") or {}
         return (
-            m.name == health_name("B")
-            and params.get("refused") == 2
-            and params.get("invalid") == 1
+            m.name == health_name("B") and params.get("refused") == 2 and params.get("invalid") == 1
         )
 
     message = lane_b.health.wait_for(counted, WAIT_LIMIT_S)
