@@ -37,7 +37,7 @@ from bench.errors import BenchError
 from bench.fcc.config import load_fcc_config
 from bench.fcc.lane import FccLane
 from bench.netns import NetnsUnavailableError, multicast_namespace
-from bench.runner.rig import manager_phase
+from bench.runner.frame_schedule import FrameSchedule
 from bench.scenario.loader import load_scenario
 from bench.scenario.model import RunMode
 from links.can.canaerospace import CanFrame
@@ -226,7 +226,7 @@ def measure(profile: BenchProfile, realtime_summaries: list[dict[str, Any]]) -> 
 def _manager_cycle() -> int:
     """The cycle of the default scenario's FCC frame in which the manager applies commands."""
     rates = load_scenario(DEFAULT_SCENARIO).rates
-    return manager_phase(round(rates.plant_hz / rates.fcc_hz))
+    return FrameSchedule.of(rates, ()).manager_phase
 
 
 def _beyond_schedule(summaries: list[dict[str, Any]]) -> str:

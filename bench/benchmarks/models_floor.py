@@ -13,54 +13,39 @@ import time
 from dataclasses import replace
 
 from bench.benchmarks.rig_runs import DEFAULT_SCENARIO
-from bench.fcc.config import load_fcc_config
 from bench.fcc.lane import FccLane
-from bench.paths import configs_dir
-from bench.runner.rig import SEA_LEVEL_DENSITY_KG_M3
+from bench.run_description import describe
+from bench.runner.airframe import Airframe
+from bench.runner.frame_schedule import FrameSchedule
 from bench.scenario.loader import load_scenario
 from bench.scenario.pilot_inputs import pilot_surfaces
-from plant.actuator import Actuator
 from plant.ahrs import AhrsLane
-from plant.aircraft import load_aircraft
-from plant.aircraft_plant import AircraftPlant
 from plant.state import AhrsSample, Surfaces
 
 
 def models_only_ms_per_sim_s(sim_s: float) -> float:
     """Wall milliseconds per simulated second of the models alone (see the module)."""
-    scenario = load_scenario(DEFAULT_SCENARIO)
-    aircraft = load_aircraft(scenario.aircraft, configs_dir() / "aircraft")
-    config = load_fcc_config(scenario.fcc, scenario.path, scenario.architecture)
-    rates = scenario.rates
-    dt_s = 1.0 / rates.plant_hz
-    fcc_every = round(rates.plant_hz / rates.fcc_hz)
-    ahrs_every = round(rates.plant_hz / rates.ahrs_hz)
-    lanes = config.redundancy.architecture.lanes
-    plant = AircraftPlant(aircraft, dt_s)
-    eta, xi, zeta = (Actuator(aircraft.actuators[axis]) for axis in ("eta", "xi", "zeta"))
+    description = describe(load_scenario(DEFAULT_SCENARIO))
+    scenario, rates, lanes = description.scenario, description.rates, description.lanes
+    schedule = FrameSchedule.of(rates, lanes)
+    airframe = Airframe(description.aircraft, schedule.dt_s)
     ahrs_config = replace(scenario.ahrs, sample_rate_hz=rates.ahrs_hz)  # as the rig does
     ahrs = {lane: AhrsLane(lane, ahrs_config, seed=index) for index, lane in enumerate(lanes)}
-    fcc = {lane: FccLane(lane, config, 1.0 / rates.fcc_hz) for lane in lanes}
-    rho = aircraft.trim.rho_kg_m3 or SEA_LEVEL_DENSITY_KG_M3
-    qbar_pa = 0.5 * rho * aircraft.trim.U0_m_s**2
+    fcc = {lane: FccLane(lane, description.fcc, schedule.fcc_dt_s) for lane in lanes}
+    qbar_pa = description.qbar_pa
     samples: dict[str, AhrsSample | None] = dict.fromkeys(lanes)
     demand = Surfaces()
     cycles = round(sim_s * rates.plant_hz)
     start = time.perf_counter()
     for k in range(cycles):
-        t_s = (k + 1) * dt_s
-        positions = Surfaces(
-            eta.step(demand.eta_rad, dt_s),
-            xi.step(demand.xi_rad, dt_s),
-            zeta.step(demand.zeta_rad, dt_s),
-        )
-        plant.advance(dt_s, positions)
+        t_s = (k + 1) * schedule.dt_s
+        airframe.step(demand)
         pilot = pilot_surfaces(scenario.inputs, t_s)
-        if k % ahrs_every == 0:
-            state = plant.state
+        if schedule.ahrs_due(k):
+            state = airframe.state
             for lane, model in ahrs.items():
                 samples[lane] = model.sample(state)
-        if k % fcc_every == 0:
+        if k % schedule.fcc_every == 0:
             for fcc_lane in fcc.values():  # the last lane's command drives the surfaces
                 output = fcc_lane.step(samples, pilot, qbar_pa, t_s)
                 if output.command is not None:

@@ -7,6 +7,7 @@ import math
 import os
 import platform
 import sys
+import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
@@ -56,14 +57,36 @@ def finite(value: float) -> float:
     return value
 
 
-def machine_info() -> dict[str, str]:
-    """Cores, Python version, platform and date of this run."""
-    return {
+HOST_SPEED_ADDITIONS = 10_000_000
+
+
+def host_speed_s() -> float:
+    """Seconds this host takes for a fixed pure-Python workload (10 M additions in a loop):
+    the machine's speed at the moment, so that tables of different days compare."""
+    start = time.perf_counter()
+    total = 0
+    for value in range(HOST_SPEED_ADDITIONS):
+        total += value
+    elapsed = time.perf_counter() - start
+    assert total == HOST_SPEED_ADDITIONS * (HOST_SPEED_ADDITIONS - 1) // 2
+    return elapsed
+
+
+def machine_info(host_speed: tuple[float, float] | None = None) -> dict[str, str]:
+    """Cores, Python version, platform and date of this run, and the host's speed before
+    and after it (``host_speed_s``) when measured."""
+    info = {
         "cores": str(os.cpu_count() or 0),
         "python": sys.version.split()[0],
         "platform": platform.platform(),
         "date": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC"),
     }
+    if host_speed is not None:
+        before, after = host_speed
+        info["host_speed"] = (
+            f"10 M pure-Python additions in {before:.2f} s before the run, {after:.2f} s after"
+        )
+    return info
 
 
 def _fmt(value: float | None) -> str:
@@ -91,7 +114,8 @@ def render_table(rows: Sequence[BenchRow], machine: dict[str, str]) -> str:
     """The rows as a markdown table, headed by the machine it was measured on."""
     lines = [
         f"Machine: {machine['cores']} cores, Python {machine['python']}, "
-        f"{machine['platform']}, {machine['date']}",
+        f"{machine['platform']}, {machine['date']}"
+        + (f"; host speed: {machine['host_speed']}" if "host_speed" in machine else ""),
         "",
         "| benchmark | unit | bench | baseline | ratio | target | met | notes |",
         "|---|---|---:|---:|---:|---|---|---|",

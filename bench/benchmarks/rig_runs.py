@@ -29,6 +29,13 @@ def udp_sink() -> Iterator[int]:
         sock.close()
 
 
+def free_tcp_endpoint() -> str:
+    """A zenoh endpoint on a 127.0.0.1 TCP port that was free a moment ago."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as sock:
+        sock.bind(("127.0.0.1", 0))
+        return f"tcp/127.0.0.1:{sock.getsockname()[1]}"
+
+
 def run_rig(scenario: str | Path, mode: RunMode, duration_s: float) -> dict[str, Any]:
     """Run ``scenario`` (a shipped name or a TOML path) and return its summary."""
     loaded = load_scenario(scenario)

@@ -7,12 +7,13 @@ import time
 from collections.abc import Collection
 from typing import Any
 
-from bench.benchmarks import codecs, latency, lateness, memory, scaling, throughput
+from bench.benchmarks import codecs, headroom, latency, lateness, memory, scaling, throughput
 from bench.benchmarks.profile import BenchProfile
 from bench.benchmarks.results import BenchRow
 
-SECTIONS = ("throughput", "lateness", "latency", "codecs", "memory", "scaling")
-"""The table's parts in order (issue 8, rows 1-6); ``hilbench bench --only`` picks from them."""
+SECTIONS = ("headroom", "throughput", "lateness", "latency", "codecs", "memory", "scaling")
+"""The table's parts in order (issue 15's headroom, then issue 8's rows 1-6); ``hilbench bench
+--only`` picks from them."""
 
 
 def _progress(message: str) -> None:
@@ -36,6 +37,9 @@ def run_suite(profile: BenchProfile, only: Collection[str] = SECTIONS) -> list[B
     summaries: list[dict[str, Any]] = []
     for index, name in enumerate(chosen, start=1):
         step = f"{index}/{len(chosen)} {name}"
+        if name == "headroom":
+            _progress(f"{profile.name} profile: {step} (lockstep and raw, real time, start-up)")
+            rows += headroom.measure(profile)
         if name == "throughput":
             _progress(f"{profile.name} profile: {step} (lockstep)")
             rows += throughput.measure(profile)

@@ -2,7 +2,7 @@
 
 The baseline is a raw python-can ``virtual`` loop with the rig's topology: per lane one
 channel with two bus objects, the bench's and the FCC side's (the inline lanes share one
-receiving bus per channel, ``bench.runner.inline_lane``), so each frame sent is delivered
+receiving bus per channel, ``bench.lanes.inline_lane``), so each frame sent is delivered
 once; the same number of frames is sent in bursts of ten and drained. A test checks the
 rig's channels against ``RECEIVERS_PER_FRAME``. The loop runs twice: with plain
 ``can.Message`` frames (the issue's baseline) and with the bench's ``CanFrame`` (same

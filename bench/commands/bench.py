@@ -1,4 +1,4 @@
-"""``hilbench bench``: measure the bench against its transports' own limits (issue 8)."""
+"""``hilbench bench``: measure the bench against baselines of the same run (issues 8, 15)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,10 @@ import json
 import sys
 from pathlib import Path
 
-HELP = "benchmark throughput, lateness, latency, codecs, memory and scaling against baselines"
+HELP = (
+    "benchmark headroom, throughput, lateness, latency, codecs, memory and scaling against "
+    "baselines"
+)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -20,7 +23,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--only",
         metavar="SECTIONS",
         help="comma-separated sections to run, from: "
-        "throughput, lateness, latency, codecs, memory, scaling (default: all)",
+        "headroom, throughput, lateness, latency, codecs, memory, scaling (default: all)",
     )
     parser.add_argument(
         "--realtime-repeats",
@@ -37,6 +40,7 @@ def run(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
     from bench.benchmarks import FULL, QUICK, machine_info, render_table, run_suite
+    from bench.benchmarks.results import host_speed_s
     from bench.benchmarks.suite import SECTIONS
 
     profile = QUICK if args.quick else FULL
@@ -56,8 +60,9 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 2
+    before = host_speed_s()
     rows = run_suite(profile, only)
-    machine = machine_info()
+    machine = machine_info((before, host_speed_s()))
     print(render_table(rows, machine))
     if args.json is not None:
         document = {

@@ -2,8 +2,9 @@
 
 Channel of lane X: the scenario's ``[links.can] channels.X`` if given, else the ID map's
 ``[bus] channels.X`` (``hilbench-laneX``), plus a per-run suffix on the software buses
-(``virtual``, ``zenoh``) so that two runs sharing a hub never share a bus. Lanes outside the
-bench process cannot use ``virtual`` (it lives in one process): for them it becomes ``zenoh``.
+(``inprocess``, ``virtual``, ``zenoh``) so that two runs sharing a hub never share a bus.
+Lanes outside the bench process cannot use the in-process buses (``inprocess``, python-can's
+``virtual``): for them these become ``zenoh``.
 """
 
 from __future__ import annotations
@@ -12,19 +13,22 @@ from bench.scenario.model import LaneHosting, Scenario
 from links.can.bus import BusConfig
 from links.can.idmap import IdMap
 
-SOFTWARE_INTERFACES = frozenset({"virtual", "zenoh"})
+SOFTWARE_INTERFACES = frozenset({"inprocess", "virtual", "zenoh"})
 """Interfaces whose channels are free names (a run suffix can be appended)."""
+IN_PROCESS_INTERFACES = frozenset({"inprocess", "virtual"})
+"""Interfaces whose buses exist in one process only."""
 
 
 def lane_interface(scenario: Scenario, *, cross_process: bool | None = None) -> str:
-    """The python-can interface of the lane buses (``virtual`` -> ``zenoh`` across processes).
+    """The python-can interface of the lane buses (``inprocess`` and ``virtual`` become
+    ``zenoh`` across processes).
 
     ``cross_process`` defaults to whether the scenario's lanes live outside the bench.
     """
     if cross_process is None:
         cross_process = scenario.lanes is not LaneHosting.INLINE
     interface = scenario.can.interface
-    return "zenoh" if interface == "virtual" and cross_process else interface
+    return "zenoh" if interface in IN_PROCESS_INTERFACES and cross_process else interface
 
 
 def lane_channel(

@@ -18,6 +18,7 @@ from bench.fcc.config import FccConfig
 from bench.fcc.lane import FccLane
 from bench.fcc.laws import ControlLaws
 from bench.lanes.hil_lanes import HilLaneSet, StepSource
+from bench.lanes.inline_lane import InlineFccLanes
 from bench.lanes.lane_sets import (
     ExternalLaneSet,
     FrameSend,
@@ -27,7 +28,6 @@ from bench.lanes.lane_sets import (
     process_launches,
 )
 from bench.lanes.supervisor import LaneLaunch, LaneSupervisor
-from bench.runner.inline_lane import InlineFccLanes
 from bench.scenario.model import LaneHosting, Scenario
 from links.can.idmap import IdMap
 from links.can.latency import LatencyTracker

@@ -34,10 +34,10 @@ from bench.fcc.lane import LaneOutput
 from bench.fcc.laws import ControlLaws
 from bench.fcc.monitors import MonitorReport
 from bench.lanes.health import LaneHealthSubscriber
+from bench.lanes.inline_lane import InlineFccLane, InlineFccLanes
 from bench.lanes.parameters import ParameterSender
 from bench.lanes.pilot import controls_from_surfaces
 from bench.lanes.supervisor import LaneLaunch, LaneSupervisor
-from bench.runner.inline_lane import InlineFccLane, InlineFccLanes
 from bench.scenario.faults import FaultKind, ScheduledFault
 from links.can.canaerospace import LaneEncoder
 from links.can.idmap import IdMap

@@ -69,7 +69,7 @@ from bench.lanes.pilot import surfaces_from_controls
 from bench.lanes.report_codec import VOTED_SIGNALS, report_to_dict
 from bench.paths import configs_dir
 from bench.scenario.loader import load_scenario
-from links.can.bus import open_bus
+from links.can.bus import open_bus, pending_frames
 from links.can.canaerospace import LaneEncoder
 from links.can.idmap import ID_MAP_FILE_NAME, load_id_map
 from links.can.integrity import LaneReceiver
@@ -284,11 +284,7 @@ class LaneProcess:
         message = bus.recv(max(0.0, timeout_s))
         if message is None:
             return
-        now = clock.now()
-        feed = self.receivers[lane].feed
-        feed(message, now)
-        while (message := bus.recv(0.0)) is not None:
-            feed(message, now)
+        self.receivers[lane].feed_batch([message, *pending_frames(bus)], clock.now())
 
     def _mark_used(self, now: float) -> None:
         """Count the samples at hand as stepped on (only newer ones are fresh)."""
@@ -300,9 +296,7 @@ class LaneProcess:
     def _drain(self, now: float) -> None:
         """Feed every frame waiting on any bus, without blocking."""
         for lane, bus in self.buses.items():
-            feed = self.receivers[lane].feed
-            while (message := bus.recv(0.0)) is not None:
-                feed(message, now)
+            self.receivers[lane].feed_batch(pending_frames(bus), now)
 
     def _fresh_lanes(self, now: float) -> set[str]:
         """The group's sensor lanes with a valid sample the lane has not stepped on yet."""

@@ -1,7 +1,8 @@
 """The run's CAN logs: python-can writers in a child process, fed the frames after the fact.
 
-The rig hands every frame it sends or receives to :meth:`CanLogProcess.sink`, which only
-keeps it; when a cycle has time to spare, the run loop has :meth:`CanLogProcess.write` pack
+The rig hands the frames it sends or receives to :meth:`CanLogProcess.sink`, a batch at a
+time (a sample's ten AHRS frames, a lane's commands), which only keeps them; when a cycle has
+time to spare, the run loop has :meth:`CanLogProcess.write` pack
 the kept frames and hand them to the writer process (``bench.runner.can_log_writer``) over a
 pipe. Packing takes about half a microsecond a frame where formatting a line takes about ten,
 and the writer works on the other core. The files are the same as if each frame had been
@@ -66,7 +67,8 @@ class CanLogProcess:
     def __init__(self, paths: Mapping[str, Sequence[Path]]) -> None:
         self._paths = {lane: tuple(lane_paths) for lane, lane_paths in paths.items()}
         self._lane_index = {lane: index for index, lane in enumerate(self._paths)}
-        self._pending: deque[tuple[str, can.Message]] = deque()
+        self._pending: deque[tuple[int, Sequence[can.Message]]] = deque()
+        self._backlog = 0
         self._packed: list[tuple[int, can.Message | FrameRecord]] = []
         self._out = bytearray()
         self._closed = False
@@ -95,11 +97,12 @@ class CanLogProcess:
     @property
     def backlog(self) -> int:
         """Frames held, not yet handed to the writer."""
-        return len(self._pending)
+        return self._backlog
 
-    def sink(self, lane: str, frame: can.Message) -> None:
-        """Hold one frame sent or received on ``lane``'s bus for its logs."""
-        self._pending.append((lane, frame))
+    def sink(self, lane: str, frames: Sequence[can.Message]) -> None:
+        """Hold frames sent or received on ``lane``'s bus, in order, for its logs."""
+        self._pending.append((self._lane_index[lane], frames))
+        self._backlog += len(frames)
 
     def wait_ready(self) -> None:
         """Return once the writer has opened every file; :class:`RecordingError` if not."""
@@ -112,16 +115,17 @@ class CanLogProcess:
             raise self._failure(f"could not open the CAN logs ({reason})")
 
     def write(self, keep_going: Callable[[], bool] | None = None, limit: int | None = None) -> int:
-        """Hand held frames over in order while ``keep_going()`` (checked before each) and at
-        most ``limit`` of them; returns how many were taken."""
-        pending, lane_index, packed = self._pending, self._lane_index, self._packed
+        """Hand held frames over in order while ``keep_going()`` (checked before each batch)
+        and until at least ``limit`` of them are taken; returns how many were taken."""
+        pending, packed = self._pending, self._packed
         done = 0
-        while pending and done != limit and (keep_going is None or keep_going()):
-            lane, frame = pending.popleft()
-            packed.append((lane_index[lane], _record(frame)))
-            done += 1
-            if len(packed) == CHUNK_FRAMES:
+        while pending and (limit is None or done < limit) and (keep_going is None or keep_going()):
+            lane, frames = pending.popleft()
+            packed.extend((lane, _record(frame)) for frame in frames)
+            done += len(frames)
+            if len(packed) >= CHUNK_FRAMES:
                 self._hand_over(block=False)
+        self._backlog -= done
         return done
 
     def flush(self) -> None:

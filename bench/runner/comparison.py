@@ -4,18 +4,15 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+from bench.runner.airframe import Airframe
 from bench.scenario.model import Scenario
 from bench.scenario.pilot_inputs import pilot_surfaces
-from plant.actuator import Actuator
 from plant.aircraft import Aircraft
-from plant.aircraft_plant import AircraftPlant
 from plant.state import AircraftState, Surfaces
-
-_AXES = ("eta", "xi", "zeta")
 
 
 class NoSasShadow:
-    """A second plant and PCU set driven by the pilot input only, stepped beside the run.
+    """A second airframe driven by the pilot input only, stepped beside the run.
 
     It depends on nothing the run does, so the run steps it whenever it has time to spare
     (:meth:`catch_up`), as long as it is caught up whenever its state is read.
@@ -24,17 +21,14 @@ class NoSasShadow:
     def __init__(self, aircraft: Aircraft, scenario: Scenario, dt_s: float) -> None:
         self._inputs = scenario.inputs
         self._dt_s = dt_s
-        self._plant = AircraftPlant(aircraft, dt_s)
-        self._actuators = tuple(
-            Actuator(aircraft.actuators[axis]) for axis in ("eta", "xi", "zeta")
-        )
+        self._airframe = Airframe(aircraft, dt_s)
         self._demand = Surfaces()
         self.steps = 0
 
     @property
     def state(self) -> AircraftState:
         """The shadow's state after its last step."""
-        return self._plant.state
+        return self._airframe.state
 
     def catch_up(self, steps: int, keep_going: Callable[[], bool] = lambda: True) -> bool:
         """Step until ``steps`` steps are done, or until ``keep_going()`` says stop (checked
@@ -48,12 +42,5 @@ class NoSasShadow:
     def advance(self, t_s: float) -> None:
         """Advance one plant step ending at ``t_s`` (the state is derived when read)."""
         self.steps += 1
-        demand = self._demand
-        eta, xi, zeta = self._actuators
-        positions = Surfaces(
-            eta.step(demand.eta_rad, self._dt_s),
-            xi.step(demand.xi_rad, self._dt_s),
-            zeta.step(demand.zeta_rad, self._dt_s),
-        )
-        self._plant.advance(self._dt_s, positions)
+        self._airframe.step(self._demand)
         self._demand = pilot_surfaces(self._inputs, t_s)

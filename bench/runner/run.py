@@ -22,7 +22,7 @@ import time
 from collections import deque
 from collections.abc import Callable, Iterator
 from contextlib import ExitStack, contextmanager
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
 from typing import Any
@@ -30,15 +30,14 @@ from typing import Any
 import numpy as np
 
 from bench.clock import Clock, SimClock, WallClock
-from bench.errors import ScenarioError
-from bench.fcc.config import FccConfig, load_fcc_config
 from bench.fcc.events import FccEvent
-from bench.paths import configs_dir
 from bench.recording import PercentileStats, RunFolder, RunRecorder, histogram
+from bench.run_description import RunDescription, describe
 from bench.runner.can_logs import CanLogProcess
 from bench.runner.capacity import PROBE_S, WARM_UP_SKIP_S, CapacityCheck, CapacityError
 from bench.runner.comparison import NoSasShadow
 from bench.runner.loop_timing import LoopTimer, TimingStats
+from bench.runner.process_age import process_age_s
 from bench.runner.progress import ProgressLine
 from bench.runner.rig import BenchRig
 from bench.runner.signals import RowSnapshot, SignalRow
@@ -46,9 +45,7 @@ from bench.runner.stop_signals import StopRequest, TerminatedError, stop_on_sign
 from bench.runner.vehicle import VehicleLink
 from bench.runner.verdict import judge
 from bench.scenario.model import LaneHosting, OverloadAction, RunMode, Scenario
-from links.can.idmap import IdMap, load_id_map
 from links.zenoh.monitor import MonitorPublisher
-from plant.aircraft import Aircraft, load_aircraft
 
 EXIT_PASS = 0
 _MONITOR_TIMING_WINDOW = 1000
@@ -110,14 +107,12 @@ def _setup_frozen() -> Iterator[None]:
 
 def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunOutcome:
     """Run ``scenario`` as ``options`` say; returns the outcome (never raises on interrupt)."""
-    mode = options.mode or scenario.mode
+    description = describe(
+        scenario, mode=options.mode, seed=options.seed, lane_endpoint=options.zenoh_endpoint
+    )
+    mode, seed, hosting = description.mode, description.seed, description.hosting
     duration_s = options.duration_s or scenario.duration_s
-    seed = scenario.seed if options.seed is None else options.seed
-    aircraft = load_aircraft(scenario.aircraft, configs_dir() / "aircraft")
-    fcc_config = load_fcc_config(scenario.fcc, scenario.path, scenario.architecture)
-    id_map = load_id_map(configs_dir() / "can" / "canaerospace.toml")
     clock: Clock = SimClock() if mode is RunMode.LOCKSTEP else WallClock()
-    hosting = _lane_hosting(scenario, mode)
     max_load = scenario.timing.max_load if options.max_load is None else options.max_load
     folder = RunFolder.create(
         scenario.name, base_dir=options.base_dir, out=options.out, overwrite=options.overwrite
@@ -126,22 +121,11 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
         can_logs = CanLogProcess(
             {
                 lane: [folder.can_log_path(lane, fmt) for fmt in scenario.can.log_formats]
-                for lane in fcc_config.redundancy.architecture.lanes
+                for lane in description.lanes
             }
         )
         stack.callback(can_logs.close)
-        rig = BenchRig(
-            scenario,
-            aircraft,
-            fcc_config,
-            id_map,
-            clock,
-            seed=seed,
-            frame_sink=can_logs.sink,
-            hosting=hosting,
-            lane_endpoint=options.zenoh_endpoint or scenario.zenoh.listen[0],
-            lane_log_dir=folder.path,
-        )
+        rig = BenchRig(description, clock, frame_sink=can_logs.sink, lane_log_dir=folder.path)
         stack.callback(rig.close)
         vehicle = None
         if options.mavlink if options.mavlink is not None else scenario.mavlink.enabled:
@@ -153,7 +137,7 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
             endpoint = options.zenoh_endpoint or scenario.zenoh.listen[0]
             monitor = MonitorPublisher(scenario.name, endpoint)
             stack.callback(monitor.close)
-        shadow = NoSasShadow(aircraft, scenario, rig.dt_s) if scenario.compare_without_sas else None
+        shadow = _shadow(rig)
         row = SignalRow(rig.lanes, with_nosas=shadow is not None)
         recorder = RunRecorder(folder, row.columns)
         stack.callback(recorder.close)
@@ -163,9 +147,7 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
         capacity: CapacityCheck | None = None
         if mode is RunMode.REALTIME and options.warm_up:
             try:
-                warm_up_cycles, warm_stats, measured = _warm_up(
-                    scenario, aircraft, fcc_config, id_map, seed, stop
-                )
+                warm_up_cycles, warm_stats, measured = _warm_up(description, stop)
             except (KeyboardInterrupt, TerminatedError):
                 verdict_override = "interrupted"  # the run's loop does not start
             else:
@@ -201,6 +183,7 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
                 else None
             ),
         )
+        startup_s = process_age_s()
         wall_start, cpu_start = time.monotonic(), time.process_time()
         try:
             if verdict_override is None:
@@ -214,6 +197,7 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
             rig.stop_lanes()  # lane processes exit before the summary records their codes
             summary = _summary(scenario, mode, seed, loop, rig, (wall_time, cpu_time), shadow)
             summary["timing"]["warm_up_cycles"] = warm_up_cycles
+            summary["startup_s"] = startup_s
             if loop.probe is not None and loop.probe.check is not None:
                 capacity = loop.probe.check
             if capacity is not None:
@@ -241,14 +225,15 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
     return RunOutcome(summary, folder.path, exit_code)
 
 
-def _warm_up(
-    scenario: Scenario,
-    aircraft: Aircraft,
-    fcc_config: FccConfig,
-    id_map: IdMap,
-    seed: int,
-    stop: StopRequest,
-) -> tuple[int, TimingStats, int]:
+def _shadow(rig: BenchRig) -> NoSasShadow | None:
+    """The no-SAS shadow of the rig's run, when the scenario compares."""
+    description = rig.description
+    if not description.scenario.compare_without_sas:
+        return None
+    return NoSasShadow(description.aircraft, description.scenario, rig.schedule.dt_s)
+
+
+def _warm_up(description: RunDescription, stop: StopRequest) -> tuple[int, TimingStats, int]:
     """Run a throwaway copy of the rig ``WARM_UP_S`` in lockstep (see the module docstring);
     returns the cycles it ran, the timing of those after ``WARM_UP_SKIP_S`` (execution times on
     the real clocks: the capacity check's figures) and how many those are. A stop request ends
@@ -258,29 +243,17 @@ def _warm_up(
         ExitStack() as stack,
     ):
         clock = SimClock()
-        rig = BenchRig(
-            # in-process only: nothing of the warm-up may reach a real bus or a real FCC
-            replace(
-                scenario,
-                lanes=LaneHosting.INLINE,
-                can=replace(scenario.can, interface="virtual", options={}, lane_options={}),
-            ),
-            aircraft,
-            fcc_config,
-            id_map,
-            clock,
-            seed=seed,
-            hosting=LaneHosting.INLINE,
-            lane_log_dir=Path(tmp),
-        )
+        # in-process only: nothing of the warm-up may reach a real bus or a real FCC
+        rig = BenchRig(description.in_process(), clock, lane_log_dir=Path(tmp))
         stack.callback(rig.close)
+        scenario = description.scenario
         vehicle = None
         if scenario.mavlink.enabled:
             sink = stack.enter_context(socket.socket(socket.AF_INET, socket.SOCK_DGRAM))
             sink.bind(("127.0.0.1", 0))
             vehicle = VehicleLink(rig, f"udpout:127.0.0.1:{sink.getsockname()[1]}", None)
             stack.callback(vehicle.close)
-        shadow = NoSasShadow(aircraft, scenario, rig.dt_s) if scenario.compare_without_sas else None
+        shadow = _shadow(rig)
         row = SignalRow(rig.lanes, with_nosas=shadow is not None)
         folder = RunFolder.create(scenario.name, out=Path(tmp) / "run")
         recorder = RunRecorder(folder, row.columns)
@@ -302,17 +275,8 @@ def _warm_up(
         with _setup_frozen():  # as the run's loop will be
             loop.run()
         loop.finish()
-        skip = min(round(WARM_UP_SKIP_S / rig.dt_s), loop.completed - 1)
+        skip = min(round(WARM_UP_SKIP_S / rig.schedule.dt_s), loop.completed - 1)
         return loop.completed, loop.timer.stats(skip=skip), loop.completed - skip
-
-
-def _lane_hosting(scenario: Scenario, mode: RunMode) -> LaneHosting:
-    """Where the lanes run: lockstep is one process, so process lanes run inline there."""
-    if scenario.lanes is LaneHosting.EXTERNAL and mode is RunMode.LOCKSTEP:
-        raise ScenarioError(
-            scenario.path, "redundancy.lanes", "an external FCC needs a real-time run (--realtime)"
-        )
-    return scenario.lanes if mode is RunMode.REALTIME else LaneHosting.INLINE
 
 
 _SLACK_MARGIN_S = 0.0002
@@ -333,15 +297,6 @@ slack."""
 def _always() -> bool:
     """A ``keep_going`` that never stops the work (lockstep, the end of a run)."""
     return True
-
-
-def quiet_cycle(period: int, fcc_every: int, manager_phase: int, record_every: int) -> int:
-    """The cycle within ``period`` for a side task (telemetry): the last FCC manager cycle (the
-    lightest of the FCC frame) that records no row, else the period's last cycle."""
-    for k in range(period - 1, -1, -1):
-        if k % fcc_every == manager_phase and k % record_every != record_every - 1:
-            return k
-    return period - 1
 
 
 class _RunLoop:
@@ -366,6 +321,7 @@ class _RunLoop:
         probe: _CapacityProbe | None = None,
     ) -> None:
         rates = rig.scenario.rates
+        schedule = rig.schedule
         self.rig = rig
         self.clock = clock
         self.recorder = recorder
@@ -378,13 +334,11 @@ class _RunLoop:
         self.can_logs = can_logs
         self.stop = stop or StopRequest()
         self.cycles = round(duration_s * rates.plant_hz)
-        self.timer = LoopTimer(clock, rig.dt_s, self.cycles)
+        self.timer = LoopTimer(clock, schedule.dt_s, self.cycles)
         self.record_every = round(rates.plant_hz / rates.record_hz)
         self.monitor_every = round(rates.plant_hz / rates.monitor_hz)
         self.telemetry_every = round(rates.plant_hz / rates.telemetry_hz)
-        self.telemetry_cycle = quiet_cycle(
-            self.telemetry_every, rig.fcc_every, rig.manager_phase, self.record_every
-        )
+        self.telemetry_cycle = schedule.quiet_cycle(self.telemetry_every, self.record_every)
         self.events: list[dict[str, Any]] = []
         self.transients: list[dict[str, Any]] = []
         self.completed = 0
@@ -409,7 +363,7 @@ class _RunLoop:
         stop = self.stop
         max_behind_s = math.inf if self.max_behind_s is None else self.max_behind_s
         probe = self.probe
-        probe_cycle = -1 if probe is None else round(PROBE_S / rig.dt_s)
+        probe_cycle = -1 if probe is None else round(PROBE_S / rig.schedule.dt_s)
         for k in range(self.cycles):
             lateness = timer.wait(k, idle)
             stop.check()  # a Ctrl-C or SIGTERM stops the run here, between two cycles
@@ -429,7 +383,7 @@ class _RunLoop:
                 self._rows.append(self.row.snapshot(rig, step))
             if self.vehicle is not None:
                 now = self.clock.now()
-                if k % rig.fcc_every == rig.manager_phase:  # the ground station, per FCC frame
+                if rig.schedule.manager_due(k):  # the ground station, once per FCC frame
                     self.vehicle.poll(now)
                 if k % self.telemetry_every == self.telemetry_cycle:
                     self._side_tasks.extend(self.vehicle.due_sends(now))
@@ -458,7 +412,7 @@ class _RunLoop:
         def keep_going() -> bool:
             return now() < stop_s
 
-        if (step - 1) % self.rig.ahrs_every == 0:
+        if self.rig.schedule.ahrs_due(step - 1):
             self.rig.prefetch_lane_frames(keep_going)  # the AHRS frames of this cycle
         self._force_progress()
         if not self._run_side_tasks(keep_going):
@@ -664,7 +618,7 @@ def _summary(
             histograms[f"can_{lane}"] = histogram(values_us)
         applied_us = np.asarray(rig.latency.latencies(lane, applied=True)) * 1e6
         applied[f"can_{lane}"] = PercentileStats.from_samples(applied_us).to_dict()
-    sim_time = loop.completed * rig.dt_s
+    sim_time = loop.completed * rig.schedule.dt_s
     measured = judge(scenario, loop, rig, shadow)
     return {
         "verdict": measured.verdict,
@@ -689,11 +643,7 @@ def _summary(
         "lanes": rig.lane_summary(),
         "criteria": measured.criteria,
         "comparison": measured.comparison,
-        "can": {
-            "frames_sent": rig.frames_sent,
-            "frames_received": rig.frames_received,
-            "rejects": rig.receiver_counters(),
-        },
+        "can": rig.can_summary(),
     }
 
 

@@ -75,7 +75,7 @@ class SignalRow:
 
     def snapshot(self, rig: BenchRig, step: int) -> RowSnapshot:
         """The rig's values for the row of plant step ``step`` (references, no formatting)."""
-        samples = rig.samples
+        samples = rig.ahrs.samples
         return RowSnapshot(
             step=step,
             state=rig.state,

@@ -56,7 +56,7 @@ class VehicleLink:
         laws = (
             inline.lane.laws
             if inline is not None
-            else ControlLaws(rig.fcc_config.laws, rig.fcc_dt_s)
+            else ControlLaws(rig.description.fcc.laws, rig.schedule.fcc_dt_s)
         )
         self.parameters = ParameterTable(
             [ParameterSpec(name, value, 0.0, 100.0) for name, value in laws.parameters().items()]
@@ -89,7 +89,7 @@ class VehicleLink:
             surfaces=rig.surfaces,
             sas_engaged=rig.sas_state.value == "engaged",
             lanes=tuple(LaneStatus(lane, health[lane].value == "healthy") for lane in rig.lanes),
-            airspeed_m_s=rig.aircraft.trim.U0_m_s + rig.state.u,
+            airspeed_m_s=rig.description.aircraft.trim.U0_m_s + rig.state.u,
         )
         send = self.telemetry.send_named
         return [partial(send, name, snapshot) for name in names]
@@ -111,7 +111,7 @@ class VehicleLink:
             return False
         lanes = rig.lanes if request.lane_index is None else (rig.lanes[request.lane_index],)
         for lane in lanes:
-            model = rig.ahrs[lane]
+            model = rig.ahrs.models[lane]
             for signal in signals:
                 if request.failure_type is FailureType.OK:
                     model.clear_faults(signal)

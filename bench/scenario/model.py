@@ -51,7 +51,7 @@ class CanSettings:
     sockets otherwise hear every group joined on their port).
     """
 
-    interface: str = "virtual"
+    interface: str = "inprocess"
     channel_prefix: str = "hilbench-lane"
     channels: dict[str, str] = field(default_factory=dict)
     options: dict[str, Any] = field(default_factory=dict)

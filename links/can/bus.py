@@ -19,6 +19,7 @@ from typing import Any
 import can
 
 from links.can.idmap import IdMap
+from links.can.inprocess_bus import InProcessBus
 from links.errors import LinkClosedError, LinkConfigurationError
 
 VCAN_RECIPE = (
@@ -60,7 +61,7 @@ def _fix_hint(config: BusConfig) -> str:
             "needs a multicast route (e.g. `ip route add 239.0.0.0/8 dev lo`) and the "
             "msgpack package; only use it inside an isolated network namespace"
         )
-    if config.interface == "zenoh":
+    if config.interface in ("zenoh", "inprocess"):
         return "provided by hilbench (links.zenoh.can_bus); reinstall with `pip install -e .`"
     if config.interface not in can.VALID_INTERFACES:
         known = ", ".join(sorted(can.VALID_INTERFACES))
@@ -88,6 +89,17 @@ def open_bus(config: BusConfig) -> can.BusABC:
             f"cannot open CAN bus interface={config.interface!r} channel={config.channel!r}: "
             f"{error}; {_fix_hint(config)}"
         ) from error
+
+
+def pending_frames(bus: can.BusABC) -> list[can.Message]:
+    """Every frame waiting on ``bus``, in order, without blocking: one batch from the
+    in-process bus, else ``recv(0.0)`` until it has none."""
+    if isinstance(bus, InProcessBus):
+        return bus.recv_pending()
+    frames: list[can.Message] = []
+    while (message := bus.recv(0.0)) is not None:
+        frames.append(message)
+    return frames
 
 
 class LaneBuses:

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import Final
 
@@ -197,59 +197,79 @@ class LaneReceiver:
             return None
         return self._last_code[slot]
 
-    def _reject(self, reason: str) -> bool:
-        self._counts[reason] += 1
-        return False
-
     def feed(self, message: can.Message, t: float) -> bool:
         """Check one frame received at time ``t``; True if accepted. Never raises on bad data."""
-        slot = self._slot_of.get(message.arbitration_id)
-        if slot is None or message.is_extended_id or message.is_error_frame:
-            return self._reject("unknown_id")
-        data = message.data
-        if message.dlc != _FRAME_DLC or len(data) != _FRAME_DLC or message.is_remote_frame:
-            return self._reject("wrong_dlc")
-        node, data_type, service, code, value = _UNPACK(data)
-        if data_type != DATA_TYPE_FLOAT:
-            return self._reject("wrong_data_type")
-        if node != self._node[slot]:
-            return self._reject("wrong_node")
+        return self.feed_batch((message,), t) == 1
+
+    def feed_batch(self, messages: Iterable[can.Message], t: float) -> int:
+        """Check frames received together at time ``t``, in order; returns how many were
+        accepted. Never raises on bad data.
+
+        One call per batch (a bus's frames of one cycle) with the lookups done once: the same
+        checks as frame by frame, at a fraction of the calls.
+        """
+        slot_of = self._slot_of.get
+        nodes, lows, highs, to_si = self._node, self._low, self._high, self._to_si
+        groups, positions = self._group_of, self._position
         last_codes = self._last_code
-        last = last_codes[slot]
-        last_codes[slot] = code
-        if last >= 0 and code != (last + 1) % CODE_MODULUS:
-            if code == last:
-                return self._reject("code_repeat")
-            self._lost += (code - last - 1) % CODE_MODULUS
-            return self._reject("code_gap")
-        if not _isfinite(value):
-            return self._reject("non_finite")
-        if value < self._low[slot] or value > self._high[slot]:
-            return self._reject("out_of_range")
-        self._accepted += 1
-        group = self._group_of[slot]
-        position = self._position[slot]
-        key = service if group.key_is_service else code
-        stamps = group.stamps
-        generation = group.generation
-        if key != group.key or stamps[position] == generation:
-            generation = group.generation = generation + 1
-            group.key = key
-            group.count = 0
-        stamps[position] = generation
-        group.values[position] = value * self._to_si[slot]
-        count = group.count = group.count + 1
-        if count == group.size:
-            self._complete(group, key, t)
-            group.generation += 1
-            group.key = -1
-        return True
+        counts = self._counts
+        accepted = 0
+        for message in messages:
+            slot = slot_of(message.arbitration_id)
+            if slot is None or message.is_extended_id or message.is_error_frame:
+                counts["unknown_id"] += 1
+                continue
+            data = message.data
+            if message.dlc != _FRAME_DLC or len(data) != _FRAME_DLC or message.is_remote_frame:
+                counts["wrong_dlc"] += 1
+                continue
+            node, data_type, service, code, value = _UNPACK(data)
+            if data_type != DATA_TYPE_FLOAT:
+                counts["wrong_data_type"] += 1
+                continue
+            if node != nodes[slot]:
+                counts["wrong_node"] += 1
+                continue
+            last = last_codes[slot]
+            last_codes[slot] = code
+            if last >= 0 and code != (last + 1) % CODE_MODULUS:
+                if code == last:
+                    counts["code_repeat"] += 1
+                    continue
+                self._lost += (code - last - 1) % CODE_MODULUS
+                counts["code_gap"] += 1
+                continue
+            if not _isfinite(value):
+                counts["non_finite"] += 1
+                continue
+            if value < lows[slot] or value > highs[slot]:
+                counts["out_of_range"] += 1
+                continue
+            accepted += 1
+            group = groups[slot]
+            position = positions[slot]
+            key = service if group.key_is_service else code
+            stamps = group.stamps
+            generation = group.generation
+            if key != group.key or stamps[position] == generation:
+                generation = group.generation = generation + 1
+                group.key = key
+                group.count = 0
+            stamps[position] = generation
+            group.values[position] = value * to_si[slot]
+            count = group.count = group.count + 1
+            if count == group.size:
+                self._complete(group, key, t)
+                group.generation += 1
+                group.key = -1
+        self._accepted += accepted
+        return accepted
 
     def drain(self, bus: can.BusABC, clock: Callable[[], float] = time.monotonic) -> int:
         """Feed every frame waiting on ``bus`` without blocking; returns how many were read."""
         count = 0
         while (message := bus.recv(0.0)) is not None:
-            self.feed(message, clock())
+            self.feed_batch((message,), clock())
             count += 1
         return count
 

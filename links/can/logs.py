@@ -155,11 +155,6 @@ class BusLogRecorder:
         for writer in self._writers:
             writer.on_message_received(message)
 
-    def record_all(self, messages: Iterable[can.Message]) -> None:
-        """Append several frames in order."""
-        for message in messages:
-            self.record(message)
-
     def close(self) -> None:
         """Flush and close the files; later calls do nothing."""
         if self._closed:

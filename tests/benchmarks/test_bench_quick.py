@@ -11,6 +11,9 @@ import pytest
 from bench.cli import main
 
 EXPECTED_PREFIXES = (
+    "lockstep CPU per sim s, whole rig",
+    "real-time cycle execution p99 / period",
+    "time to the first cycle",
     "lockstep sim speed",
     "lockstep CAN frames moved",
     "lockstep speed the raw virtual bus allows",
@@ -56,7 +59,7 @@ def test_bench_quick_produces_every_row(tmp_path: Path, capsys: object) -> None:
         numbers = [row[key] for key in ("bench", "baseline", "ratio") if row[key] is not None]
         assert numbers, row
         assert all(math.isfinite(value) for value in numbers), row
-    assert set(document["machine"]) >= {"cores", "python", "date"}
+    assert set(document["machine"]) >= {"cores", "python", "date", "host_speed"}
 
 
 def test_bench_only_runs_the_sections_asked_for(tmp_path: Path) -> None:
@@ -68,7 +71,8 @@ def test_bench_only_runs_the_sections_asked_for(tmp_path: Path) -> None:
 
 def test_bench_only_names_the_sections_on_a_typo(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["bench", "--quick", "--only", "codecs,latncy"]) == 2
-    assert "throughput, lateness, latency, codecs, memory, scaling" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "headroom, throughput, lateness, latency, codecs, memory, scaling" in err
 
 
 def test_more_realtime_repeats_take_the_lateness_over_more_pairs(tmp_path: Path) -> None:

@@ -1,37 +1,31 @@
-"""The raw ``virtual`` baselines copy the rig's topology: as many receiving bus objects per
-lane channel as the lockstep rig opens (else the baseline pays for copies the rig never
-makes, or the other way round)."""
+"""The raw baselines carry the rig's traffic: as many frames per simulated second as the
+lockstep rig sends and receives (else the baseline pays for frames the rig never moves, or
+the other way round)."""
 
 from __future__ import annotations
 
-import can.interfaces.virtual
-
-from bench.benchmarks.rig_runs import DEFAULT_SCENARIO
-from bench.benchmarks.throughput import RECEIVERS_PER_FRAME
-from bench.clock import SimClock
-from bench.fcc.config import load_fcc_config
-from bench.paths import configs_dir
-from bench.runner.rig import BenchRig
+from bench.benchmarks.headroom import raw_virtual_traffic_per_sim_s
+from bench.benchmarks.rig_runs import DEFAULT_SCENARIO, run_rig
+from bench.run_description import describe
 from bench.scenario.loader import load_scenario
-from links.can.idmap import load_id_map
-from plant.aircraft import load_aircraft
+from bench.scenario.model import RunMode
 
 
-def test_each_frame_the_rig_sends_reaches_as_many_buses_as_in_the_raw_loop() -> None:
-    scenario = load_scenario(DEFAULT_SCENARIO)
-    rig = BenchRig(
-        scenario,
-        load_aircraft(scenario.aircraft, configs_dir() / "aircraft"),
-        load_fcc_config(scenario.fcc, scenario.path, scenario.architecture),
-        load_id_map(configs_dir() / "can" / "canaerospace.toml"),
-        SimClock(),
-        seed=1,
-    )
-    try:
-        assert len(rig.bench_buses) == 3
-        for bus in rig.bench_buses.values():
-            assert isinstance(bus, can.interfaces.virtual.VirtualBus)
-            receivers = len(can.interfaces.virtual.channels[bus.channel_id]) - 1
-            assert receivers == RECEIVERS_PER_FRAME
-    finally:
-        rig.close()
+def test_the_raw_virtual_baseline_sends_what_the_rig_sends_and_receives() -> None:
+    summary = run_rig(DEFAULT_SCENARIO, RunMode.LOCKSTEP, 1.0)
+    can = summary["can"]
+    sends, deliveries = raw_virtual_traffic_per_sim_s()
+    assert can["frames_sent"] + can["frames_received"] == sends == 7_800
+    # each frame of a channel reaches its three FCC lanes' readers (AHRS) or the bench and
+    # the two other lanes (commands): three deliveries per send
+    assert deliveries == 3 * sends
+
+
+def test_the_default_scenario_flies_on_the_in_process_bus() -> None:
+    description = describe(load_scenario(DEFAULT_SCENARIO))
+    interfaces = {config.interface for config in description.buses.values()}
+    assert interfaces == {"inprocess"}
+    channels = [config.channel for config in description.buses.values()]
+    assert len(set(channels)) == 3  # one bus per lane
+    other = describe(load_scenario(DEFAULT_SCENARIO))
+    assert not set(channels) & {config.channel for config in other.buses.values()}

@@ -41,7 +41,8 @@ def variant(tmp_path: Path, name: str, replace: dict[str, str], extra: str = "")
 
 
 def bench_command(path: Path, out: Path, endpoint: str) -> list[str]:
-    """``hilbench run`` of scenario ``path`` into ``out``, zenoh on ``endpoint``, as a command."""
+    """``hilbench run`` of scenario ``path`` into ``out``, zenoh on ``endpoint``, as a command;
+    flown to the end whatever the host's speed, as :func:`options` says."""
     return [
         sys.executable,
         "-m",
@@ -55,6 +56,9 @@ def bench_command(path: Path, out: Path, endpoint: str) -> list[str]:
         "--no-mavlink",
         "--no-report",
         "--json",
+        "--force",
+        "--on-overload",
+        "continue",
     ]
 
 

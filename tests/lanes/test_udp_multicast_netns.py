@@ -11,7 +11,7 @@ from contextlib import ExitStack
 from pathlib import Path
 
 import pytest
-from lane_runs import bench_command, variant
+from lane_runs import bench_command, untimed_failures, variant
 
 from bench.netns import NetnsUnavailableError, multicast_namespace
 
@@ -52,8 +52,10 @@ def test_sigkilled_lane_detected_over_udp_multicast(tmp_path: Path, netns: str) 
         *bench_command(path, tmp_path / "run", "tcp/127.0.0.1:47447"),
     ]
     result = subprocess.run(command, capture_output=True, text=True, timeout=60, check=False)
-    assert result.returncode == 0, result.stderr[-3000:]
+    assert result.returncode in (0, 1), result.stderr[-3000:]  # 1: the host's timing
     summary = json.loads(result.stdout)
+    failed = untimed_failures(summary)
+    assert not failed, failed
     assert summary["lanes"]["hosting"] == "process"
     kinds = [(e["kind"], e["lane"]) for e in summary["events"]]
     assert ("lane_failed", "B") in kinds

@@ -53,7 +53,7 @@ def test_frames_are_held_then_handed_over_in_order_within_the_limits(tmp_path: P
     logs = CanLogProcess(paths)
     logs.wait_ready()
     for index in range(600):
-        logs.sink("A" if index % 2 == 0 else "B", _frame(index))
+        logs.sink("A" if index % 2 == 0 else "B", [_frame(index)])
     assert logs.backlog == 600
     assert logs.write(limit=5) == 5
     calls = 0
@@ -80,7 +80,7 @@ def test_the_files_are_byte_for_byte_those_of_the_writers_in_process(tmp_path: P
     logs = CanLogProcess({"A": [tmp_path / "child.log", tmp_path / "child.asc"]})
     logs.wait_ready()
     for frame in frames:
-        logs.sink("A", frame)
+        logs.sink("A", [frame])
     logs.close()
     for suffix in ("log", "asc"):
         writer = log_writer(tmp_path / f"here.{suffix}")
@@ -120,7 +120,7 @@ def test_a_writer_that_dies_is_reported_once(tmp_path: Path) -> None:
     os.kill(logs.writer_pid, signal.SIGKILL)
     _wait_gone(logs.writer_pid)
     for index in range(10):
-        logs.sink("A", _frame(index))
+        logs.sink("A", [_frame(index)])
     with pytest.raises(RecordingError, match=r"CAN log writer stopped while frames were waiting"):
         logs.flush()
     logs.close()  # already reported: no second error
@@ -135,7 +135,7 @@ def test_frames_handed_over_survive_the_run_being_killed(tmp_path: Path) -> None
         logs = CanLogProcess({{"A": [{str(path)!r}]}})
         logs.wait_ready()
         for index in range(1000):
-            logs.sink("A", can.Message(timestamp=float(index), arbitration_id=5, data=b"x"))
+            logs.sink("A", [can.Message(timestamp=float(index), arbitration_id=5, data=b"x")])
         logs.flush()
         os.kill(os.getpid(), signal.SIGKILL)
         """

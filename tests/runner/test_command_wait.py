@@ -10,14 +10,12 @@ import can
 import pytest
 
 from bench.clock import WallClock
-from bench.fcc.config import load_fcc_config
-from bench.paths import configs_dir
+from bench.run_description import describe
 from bench.runner.rig import BenchRig
 from bench.scenario.loader import load_scenario
 from links.can.canaerospace import LaneEncoder
-from links.can.idmap import load_id_map
+from links.can.inprocess_bus import InProcessBus
 from links.messages import SurfaceCommand
-from plant.aircraft import load_aircraft
 from plant.state import Surfaces
 
 DELAY_S = 0.02
@@ -25,20 +23,13 @@ WAIT_S = 0.1
 
 
 def test_a_command_is_stamped_when_it_arrives_not_when_the_wait_ends() -> None:
-    scenario = load_scenario("triplex_pitch_sas")
-    id_map = load_id_map(configs_dir() / "can" / "canaerospace.toml")
+    description = describe(load_scenario("triplex_pitch_sas"))
+    id_map = description.id_map
     clock = WallClock()
-    rig = BenchRig(
-        scenario,
-        load_aircraft(scenario.aircraft, configs_dir() / "aircraft"),
-        load_fcc_config(scenario.fcc, scenario.path, scenario.architecture),
-        id_map,
-        clock,
-        seed=1,
-    )
-    bus_a = rig.bench_buses["A"]
-    assert isinstance(bus_a, can.interfaces.virtual.VirtualBus)
-    lane_side = can.Bus(interface="virtual", channel=bus_a.channel_id)
+    rig = BenchRig(description, clock)
+    bus_a = rig.buses.buses["A"]
+    assert isinstance(bus_a, InProcessBus)
+    lane_side = can.Bus(interface="inprocess", channel=description.buses["A"].channel)
     frames = LaneEncoder(id_map, "A").encode_command(
         SurfaceCommand("A", source_seq=0, t_s=0.0, surfaces=Surfaces(0.01, 0.0, 0.0))
     )
@@ -57,13 +48,13 @@ def test_a_command_is_stamped_when_it_arrives_not_when_the_wait_ends() -> None:
         rig.receive_commands_until(start + WAIT_S)
         returned = clock.now()
         sender.join()
-        command = rig.receivers["A"].latest_command(returned)
+        command = rig.commands.receivers["A"].latest_command(returned)
         assert command is not None
         assert command.surfaces.eta_rad == pytest.approx(0.01, abs=1e-6)
         assert returned >= start + WAIT_S
         # stamped on arrival: within a few polls of the send, long before the wait ended
         assert sent_at[0] <= command.t_s < sent_at[0] + 0.01 < start + WAIT_S
-        assert rig.frames_received == len(frames)
+        assert rig.commands.frames_received == len(frames)
     finally:
         lane_side.shutdown()
         rig.close()

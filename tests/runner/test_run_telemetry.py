@@ -16,7 +16,7 @@ import pytest
 from bench.paths import configs_dir
 from bench.runner.run import RunOptions, run_scenario
 from bench.scenario.loader import load_scenario
-from bench.scenario.model import RunMode
+from bench.scenario.model import OverloadAction, RunMode
 from links.mavlink.dialect import mavlink2
 
 DURATION_S = 2.0
@@ -42,6 +42,9 @@ def _run_and_listen(tmp_path: Path, mode: RunMode) -> tuple[Counter[str], list[s
             zenoh=False,
             mavlink_url=f"udpout:127.0.0.1:{gcs.getsockname()[1]}",
             report=False,
+            # to the end however busy the host: the messages are judged here, not the timing
+            force=True,
+            on_overload=OverloadAction.CONTINUE,
         )
         run_scenario(load_scenario(_early_fault(tmp_path)), options)
         gcs.setblocking(False)

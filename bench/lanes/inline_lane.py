@@ -15,6 +15,7 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 import can
 
 from bench.fcc.lane import FccLane, LaneOutput
+from links.can.bus import pending_frames
 from links.can.canaerospace import LaneEncoder
 from links.can.idmap import IdMap
 from links.can.integrity import LaneReceiver
@@ -46,9 +47,7 @@ class InlineFccLane:
             return None
         samples: dict[str, AhrsSample | None] = {}
         for sensor_lane, receiver in self._receivers.items():
-            feed = receiver.feed
-            for message in frames[sensor_lane]:
-                feed(message, now_s)
+            receiver.feed_batch(frames[sensor_lane], now_s)
             samples[sensor_lane] = receiver.latest_ahrs(now_s)
         output = self.lane.step(samples, pilot, qbar_pa, now_s)
         if output.command is not None:
@@ -92,10 +91,6 @@ class InlineFccLanes:
             for sensor in self._buses
         }
 
-    def step(self, now_s: float, pilot: Surfaces, qbar_pa: float) -> dict[str, LaneOutput | None]:
-        """Step every lane in order at ``now_s`` (no staggering)."""
-        return {name: self.step_lane(name, now_s, pilot, qbar_pa) for name in self.lanes}
-
     def step_lane(
         self, name: str, now_s: float, pilot: Surfaces, qbar_pa: float
     ) -> LaneOutput | None:
@@ -115,14 +110,15 @@ class InlineFccLanes:
     def read(self, keep_going: Callable[[], bool] | None = None) -> None:
         """Move the frames waiting on the FCC-side buses into the queues of the lanes that
         listen to that bus (a lane feeds them to its receivers at its next step): all of
-        them, or while ``keep_going()`` says so (checked before each frame; what is left
+        them, or while ``keep_going()`` says so (checked before each bus's batch; what is left
         waits on the bus, in order, for the next read)."""
         for sensor_lane, bus in self._buses.items():
-            listeners = self._listeners[sensor_lane]
-            recv = bus.recv
-            while (keep_going is None or keep_going()) and (message := recv(0.0)) is not None:
-                for queue in listeners:
-                    queue.append(message)
+            if keep_going is not None and not keep_going():
+                return
+            frames = pending_frames(bus)
+            if frames:
+                for queue in self._listeners[sensor_lane]:
+                    queue.extend(frames)
 
     def close(self) -> None:
         """Shut every bus down; closing twice is harmless."""
