@@ -1,0 +1,214 @@
+"""Real-time headroom of the default scenario (issue 15), each figure against a baseline of
+the same run:
+
+* **CPU per simulated second**, the whole rig (``triplex_pitch_sas`` in lockstep with its
+  defaults: recording, CAN logs, zenoh and MAVLink on) against **raw virtual**: python-can's
+  ``virtual`` bus carrying the same traffic with ``can.Message`` and no bench code. Three lane
+  channels, each with one bench bus and three reader buses (one per FCC lane); per 5 ms FCC
+  frame the bench bus of each channel sends 10 AHRS frames, every reader drains its queue,
+  each channel's own FCC lane sends 3 command frames on its reader bus, then the bench buses
+  and the readers drain again: 7 800 sends and 23 400 deliveries per simulated second.
+  Target: at most 0.5 x raw.
+* **Execution time p99** of the default real-time run's cycles over its 1 ms period.
+  Target: at most 40 %.
+* **Time to the first cycle** of ``hilbench run`` (the default real-time job, its warm-up and
+  capacity check included) against a process that only imports the wire libraries (numpy,
+  python-can, pymavlink, zenoh). Target: at most 1.5 x.
+
+Runs alternate with their baselines, so a noisy stretch of the machine hits both alike.
+"""
+
+from __future__ import annotations
+
+import json
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import can
+
+from bench.benchmarks.profile import BenchProfile
+from bench.benchmarks.results import BenchRow, finite
+from bench.benchmarks.rig_runs import DEFAULT_SCENARIO, free_tcp_endpoint, udp_sink
+from bench.runner.run import RunOptions, run_scenario
+from bench.scenario.loader import load_scenario
+from bench.scenario.model import RunMode
+
+CPU_TARGET = 0.5
+LOAD_TARGET = 0.40
+STARTUP_TARGET = 1.5
+LANES = 3
+AHRS_FRAMES = 10
+COMMAND_FRAMES = 3
+FCC_HZ = 200
+WIRE_IMPORTS = "import numpy, can, pymavlink.mavutil, zenoh"
+
+
+def raw_virtual_cpu_per_sim_s(sim_s: float, tag: str) -> float:
+    """CPU seconds per simulated second of the raw ``virtual`` traffic (module docstring)."""
+    channels = [f"hilbench-bench-headroom-{tag}-{lane}" for lane in range(LANES)]
+    bench = [can.Bus(interface="virtual", channel=channel) for channel in channels]
+    readers = [
+        [can.Bus(interface="virtual", channel=channel) for _ in range(LANES)]
+        for channel in channels
+    ]
+    frame = can.Message(arbitration_id=300, is_extended_id=False, data=bytes(8))
+    every = [*bench, *(reader for group in readers for reader in group)]
+    try:
+        start = time.process_time()
+        for _ in range(round(sim_s * FCC_HZ)):
+            for bus in bench:
+                for _ in range(AHRS_FRAMES):
+                    bus.send(frame)
+            _drain(every[LANES:])
+            for channel, group in enumerate(readers):
+                own = group[channel]
+                for _ in range(COMMAND_FRAMES):
+                    own.send(frame)
+            _drain(every)
+        return (time.process_time() - start) / sim_s
+    finally:
+        for bus in every:
+            bus.shutdown()
+
+
+def _drain(buses: list[can.BusABC]) -> None:
+    for bus in buses:
+        while bus.recv(0.0) is not None:
+            pass
+
+
+def raw_virtual_traffic_per_sim_s() -> tuple[int, int]:
+    """Sends and deliveries per simulated second of the raw baseline (7 800, 23 400)."""
+    sends = FCC_HZ * LANES * (AHRS_FRAMES + COMMAND_FRAMES)
+    deliveries = FCC_HZ * LANES * (AHRS_FRAMES * LANES + COMMAND_FRAMES * LANES)
+    return sends, deliveries
+
+
+def rig_summary(mode: RunMode, duration_s: float) -> dict[str, object]:
+    """The default scenario with its defaults (zenoh on a free loopback port, MAVLink to a
+    local sink, recording and CAN logs on), no report."""
+    with tempfile.TemporaryDirectory(prefix="hilbench-bench-") as tmp, udp_sink() as port:
+        options = RunOptions(
+            mode=mode,
+            duration_s=duration_s,
+            out=Path(tmp) / "run",
+            zenoh_endpoint=free_tcp_endpoint(),
+            mavlink_url=f"udpout:127.0.0.1:{port}",
+            report=False,
+        )
+        return run_scenario(load_scenario(DEFAULT_SCENARIO), options).summary
+
+
+def startup_s(command: list[str]) -> float:
+    """Wall seconds of ``command`` as a fresh process (its own start included)."""
+    start = time.perf_counter()
+    subprocess.run(command, check=True, capture_output=True, timeout=300)
+    return time.perf_counter() - start
+
+
+def first_cycle_s() -> float:
+    """Seconds from the start of a ``hilbench run`` process to its first real-time cycle, as
+    its summary reports it (``startup_s``)."""
+    with tempfile.TemporaryDirectory(prefix="hilbench-bench-") as tmp, udp_sink() as port:
+        out = Path(tmp) / "run"
+        command = [
+            sys.executable,
+            "-m",
+            "bench.cli",
+            "run",
+            "--duration",
+            "0.01",
+            "--no-report",
+            "--out",
+            str(out),
+            "--zenoh-endpoint",
+            free_tcp_endpoint(),
+            "--mavlink-url",
+            f"udpout:127.0.0.1:{port}",
+        ]
+        subprocess.run(command, capture_output=True, timeout=300)
+        summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+        return float(summary["startup_s"])
+
+
+def measure(profile: BenchProfile) -> list[BenchRow]:
+    """The three headroom rows (module docstring), medians over the profile's repeats."""
+    rig_cpu: list[float] = []
+    raw_cpu: list[float] = []
+    for repeat in range(profile.repeats):
+        for rig_first in (repeat % 2 == 0, repeat % 2 == 1):
+            if rig_first:
+                rig_cpu.append(_cpu_per_sim_s(profile.lockstep_s))
+            else:
+                raw_cpu.append(raw_virtual_cpu_per_sim_s(profile.lockstep_s, str(repeat)))
+    loads: list[float] = []
+    executions: list[float] = []
+    overruns: list[int] = []
+    for _ in range(profile.realtime_repeats):
+        summary = rig_summary(RunMode.REALTIME, profile.realtime_s)
+        timing = summary["timing"]
+        assert isinstance(timing, dict)
+        loads.append(finite(float(timing["load"]["p99"])))
+        executions.append(float(timing["execution_us"]["p99"]))
+        overruns.append(int(timing["overruns"]))
+    starts: list[float] = []
+    imports: list[float] = []
+    for repeat in range(profile.repeats):
+        for bench_first in (repeat % 2 == 0, repeat % 2 == 1):
+            if bench_first:
+                starts.append(first_cycle_s())
+            else:
+                imports.append(startup_s([sys.executable, "-c", WIRE_IMPORTS]))
+    cpu, raw = statistics.median(rig_cpu), statistics.median(raw_cpu)
+    load = statistics.median(loads)
+    start, wire = statistics.median(starts), statistics.median(imports)
+    sends, deliveries = raw_virtual_traffic_per_sim_s()
+    return [
+        BenchRow(
+            "lockstep CPU per sim s, whole rig (defaults)",
+            "CPU s / sim s",
+            finite(cpu),
+            finite(raw),
+            "raw virtual, same traffic",
+            f"<= {CPU_TARGET:g} x raw",
+            cpu <= CPU_TARGET * raw,
+            f"triplex_pitch_sas --lockstep, recording, CAN logs, zenoh and MAVLink on; raw: "
+            f"{sends:,} sends and {deliveries:,} deliveries per sim s on virtual with "
+            f"can.Message; medians of {profile.repeats}, alternating "
+            f"(rig {min(rig_cpu):.3g}-{max(rig_cpu):.3g}, raw {min(raw_cpu):.3g}-"
+            f"{max(raw_cpu):.3g})",
+        ),
+        BenchRow(
+            "real-time cycle execution p99 / period (1 kHz)",
+            "%",
+            finite(100.0 * load),
+            100.0,
+            "the period",
+            f"<= {LOAD_TARGET:.0%}",
+            load <= LOAD_TARGET,
+            f"default run, {profile.realtime_s:g} s x {profile.realtime_repeats}; execution p99 "
+            f"{statistics.median(executions):.0f} us; overruns "
+            f"{', '.join(str(count) for count in overruns)} of "
+            f"{round(profile.realtime_s * 1000)} cycles",
+        ),
+        BenchRow(
+            "time to the first cycle, hilbench run",
+            "s",
+            finite(start),
+            finite(wire),
+            "a process importing numpy, can, pymavlink, zenoh",
+            f"<= {STARTUP_TARGET:g} x",
+            start <= STARTUP_TARGET * wire,
+            f"the default real-time job from process start to its first cycle (warm-up and "
+            f"capacity check included), medians of {profile.repeats}, alternating",
+        ),
+    ]
+
+
+def _cpu_per_sim_s(sim_s: float) -> float:
+    summary = rig_summary(RunMode.LOCKSTEP, sim_s)
+    return finite(float(summary["cpu_time_s"]) / float(summary["sim_time_s"]))  # type: ignore[arg-type]

@@ -1,0 +1,161 @@
+"""A scenario resolved once into everything a run needs, typed.
+
+The run, its warm-up, the lane processes and the benchmarks each used to load the aircraft,
+the FCC configuration and the ID map from the scenario on their own; :func:`describe` does it
+once and checks what only a resolved scenario can tell (a fault on a lane the architecture
+does not have, an external FCC in lockstep), so the error names the file and key before any
+bus or process is opened.
+"""
+
+from __future__ import annotations
+
+import uuid
+from dataclasses import dataclass, replace
+
+from bench.errors import ScenarioError
+from bench.fcc.architecture import Architecture
+from bench.fcc.config import FccConfig, load_fcc_config
+from bench.lanes.channels import IN_PROCESS_INTERFACES, lane_bus_config
+from bench.paths import configs_dir
+from bench.scenario.model import LaneHosting, Rates, RunMode, Scenario
+from links.can.bus import BusConfig
+from links.can.idmap import IdMap, load_id_map
+from links.zenoh.session import DEFAULT_ENDPOINT
+from plant.aircraft import Aircraft, load_aircraft
+
+SEA_LEVEL_DENSITY_KG_M3 = 1.225
+"""Air density where the aircraft file gives none (ISA sea level)."""
+ID_MAP_FILE = "canaerospace.toml"
+
+
+@dataclass(frozen=True, slots=True)
+class RunDescription:
+    """One run of a scenario: what it flies, with which FCC, on which buses, in which mode.
+
+    ``buses`` is the bench-side bus of each lane; for lanes in the bench process the FCC side
+    opens the same configuration (one in-process channel per lane and per description, so two
+    runs in one process never share a bus).
+    """
+
+    scenario: Scenario
+    aircraft: Aircraft
+    fcc: FccConfig
+    id_map: IdMap
+    mode: RunMode
+    seed: int
+    hosting: LaneHosting
+    lane_endpoint: str
+    buses: dict[str, BusConfig]
+
+    @property
+    def architecture(self) -> Architecture:
+        """The redundancy architecture."""
+        return self.fcc.redundancy.architecture
+
+    @property
+    def lanes(self) -> tuple[str, ...]:
+        """The lanes of the architecture, in order."""
+        return self.architecture.lanes
+
+    @property
+    def rates(self) -> Rates:
+        """The scenario's loop rates."""
+        return self.scenario.rates
+
+    @property
+    def qbar_pa(self) -> float:
+        """Dynamic pressure of the trim condition (gain schedules are keyed on it)."""
+        trim = self.aircraft.trim
+        rho = trim.rho_kg_m3 or SEA_LEVEL_DENSITY_KG_M3
+        return 0.5 * rho * trim.U0_m_s**2
+
+    def in_process(self) -> RunDescription:
+        """The same run with every lane in the bench process on fresh ``inprocess`` buses and
+        nothing reaching a real bus or FCC (the real-time run's lockstep warm-up)."""
+        scenario = replace(
+            self.scenario,
+            lanes=LaneHosting.INLINE,
+            can=replace(self.scenario.can, interface="inprocess", options={}, lane_options={}),
+        )
+        return replace(
+            self,
+            scenario=scenario,
+            mode=RunMode.LOCKSTEP,
+            hosting=LaneHosting.INLINE,
+            buses=_bus_configs(scenario, self.id_map, self.lanes, LaneHosting.INLINE, ""),
+        )
+
+
+def describe(
+    scenario: Scenario,
+    *,
+    mode: RunMode | None = None,
+    seed: int | None = None,
+    lane_endpoint: str | None = None,
+) -> RunDescription:
+    """Resolve ``scenario`` (its mode and seed unless given); ``ScenarioError`` naming the
+    file and key for what does not fit together."""
+    mode = mode or scenario.mode
+    aircraft = load_aircraft(scenario.aircraft, configs_dir() / "aircraft")
+    fcc = load_fcc_config(scenario.fcc, scenario.path, scenario.architecture)
+    id_map = load_id_map(configs_dir() / "can" / ID_MAP_FILE)
+    lanes = fcc.redundancy.architecture.lanes
+    for index, fault in enumerate(scenario.faults):
+        if fault.lane not in lanes:
+            raise ScenarioError(
+                scenario.path,
+                f"faults.{index}.lane",
+                f"no lane {fault.lane!r} in {scenario.architecture} (lanes: {', '.join(lanes)})",
+            )
+    hosting = _lane_hosting(scenario, mode)
+    endpoint = lane_endpoint or (*scenario.zenoh.listen, DEFAULT_ENDPOINT)[0]
+    return RunDescription(
+        scenario=scenario,
+        aircraft=aircraft,
+        fcc=fcc,
+        id_map=id_map,
+        mode=mode,
+        seed=scenario.seed if seed is None else seed,
+        hosting=hosting,
+        lane_endpoint=endpoint,
+        buses=_bus_configs(scenario, id_map, lanes, hosting, endpoint),
+    )
+
+
+def _lane_hosting(scenario: Scenario, mode: RunMode) -> LaneHosting:
+    """Where the lanes run: lockstep is one process, so process lanes run inline there."""
+    if scenario.lanes is LaneHosting.EXTERNAL and mode is RunMode.LOCKSTEP:
+        raise ScenarioError(
+            scenario.path, "redundancy.lanes", "an external FCC needs a real-time run (--realtime)"
+        )
+    return scenario.lanes if mode is RunMode.REALTIME else LaneHosting.INLINE
+
+
+def _bus_configs(
+    scenario: Scenario,
+    id_map: IdMap,
+    lanes: tuple[str, ...],
+    hosting: LaneHosting,
+    endpoint: str,
+) -> dict[str, BusConfig]:
+    """The bench-side bus of each lane: for lanes in the bench process the scenario's
+    interface (``inprocess`` for lanes meant to be processes but flown in lockstep) on a
+    channel of this run's own; else the lanes' cross-process buses."""
+    if hosting is not LaneHosting.INLINE:
+        return {
+            lane: lane_bus_config(
+                scenario, id_map, lane, zenoh_endpoint=endpoint, cross_process=True
+            )
+            for lane in lanes
+        }
+    interface = "inprocess" if scenario.lanes is not LaneHosting.INLINE else scenario.can.interface
+    run_tag = f"-run{uuid.uuid4().hex[:12]}"
+    configs: dict[str, BusConfig] = {}
+    for lane in lanes:
+        channel = id_map.bus.channels.get(lane, f"{scenario.can.channel_prefix}{lane}")
+        if interface in IN_PROCESS_INTERFACES:
+            channel += run_tag
+        configs[lane] = BusConfig(
+            interface=interface, channel=channel, bitrate=scenario.can.bitrate
+        )
+    return configs

@@ -1,0 +1,45 @@
+"""The airframe: the plant and its three PCUs, one plant step at a time.
+
+Shared by the run's rig and the no-SAS shadow, which fly the same aircraft from different
+demands.
+"""
+
+from __future__ import annotations
+
+from plant.actuator import Actuator
+from plant.aircraft import Aircraft
+from plant.aircraft_plant import AircraftPlant
+from plant.state import AircraftState, Surfaces
+
+
+class Airframe:
+    """The aircraft model stepped exactly (ZOH) behind its actuators (first-order PCUs with
+    rate and position limits)."""
+
+    def __init__(self, aircraft: Aircraft, dt_s: float) -> None:
+        self.dt_s = dt_s
+        self.plant = AircraftPlant(aircraft, dt_s)
+        self.eta = Actuator(aircraft.actuators["eta"])
+        self.xi = Actuator(aircraft.actuators["xi"])
+        self.zeta = Actuator(aircraft.actuators["zeta"])
+
+    def step(self, demand: Surfaces) -> None:
+        """The PCUs follow ``demand`` for one step, then the plant steps on their positions
+        (the truth is then at the end of the step)."""
+        dt = self.dt_s
+        positions = Surfaces(
+            self.eta.step(demand.eta_rad, dt),
+            self.xi.step(demand.xi_rad, dt),
+            self.zeta.step(demand.zeta_rad, dt),
+        )
+        self.plant.advance(dt, positions)
+
+    @property
+    def state(self) -> AircraftState:
+        """The plant's state after the last step (derived when read)."""
+        return self.plant.state
+
+    @property
+    def surfaces(self) -> Surfaces:
+        """The surface positions (PCU outputs), rad."""
+        return Surfaces(self.eta.position_rad, self.xi.position_rad, self.zeta.position_rad)
