@@ -150,8 +150,13 @@ class InlineLaneSet:
                 self._lanes.lanes[fault.lane].kill()
 
     def summary(self) -> dict[str, Any]:
-        """Nothing beyond the lane states for in-process lanes."""
-        return {}
+        """What each lane's receivers rejected, per sensor bus (``rejects``)."""
+        return {
+            "rejects": {
+                name: {bus: dict(counts) for bus, counts in lane.counters.items()}
+                for name, lane in self._lanes.lanes.items()
+            }
+        }
 
     def step_loads(self) -> dict[str, float]:
         """Empty: in-process lanes' steps are part of the bench's own cycles."""

@@ -73,17 +73,43 @@ class CanFrame(can.Message):
         copy.error_state_indicator = self.error_state_indicator
         return copy
 
+    @classmethod
+    def data_frame(cls, timestamp: float, arbitration_id: int, payload: bytes) -> CanFrame:
+        """A classic 11-bit data frame of 8 bytes, its fields set directly.
+
+        ``Message.__init__`` takes a dozen keyword arguments and normalises each: for the
+        frames the codec builds (valid by construction) that is most of an encode's cost
+        (1.8 us against 0.7 us here). The result equals the frame ``__init__`` would build
+        (a test compares every field).
+        """
+        frame = _new_message(cls)
+        frame.timestamp = timestamp
+        frame.arbitration_id = arbitration_id
+        frame.is_extended_id = False
+        frame.is_remote_frame = False
+        frame.is_error_frame = False
+        frame.channel = None
+        frame.dlc = FRAME_DLC
+        frame.data = bytearray(payload)
+        frame.is_fd = False
+        frame.is_rx = True
+        frame.bitrate_switch = False
+        frame.error_state_indicator = False
+        return frame
+
+
+_new_message: Final = can.Message.__new__
+
 
 class _GroupEncoder:
-    """Precomputed IDs, factors and field getter of one group on one lane."""
+    """Precomputed IDs, factors, wraps and field getter of one group on one lane."""
 
-    __slots__ = ("counters", "factors", "fields", "ids", "node_id", "wraps")
+    __slots__ = ("counters", "fields", "node_id", "single", "specs")
 
     def __init__(self, signals: Sequence[SignalSpec], node_id: int) -> None:
-        self.ids = tuple(s.can_id for s in signals)
-        self.factors = tuple(s.si_to_wire for s in signals)
-        self.wraps = tuple(s.wrap for s in signals)
+        self.specs = tuple((s.can_id, s.si_to_wire, s.wrap) for s in signals)
         self.fields = attrgetter(*(s.field for s in signals))
+        self.single = len(signals) == 1
         self.node_id = node_id
         self.counters = [0] * len(signals)
 
@@ -91,13 +117,13 @@ class _GroupEncoder:
         self, source: object, code: int | None, service: int, timestamp: float
     ) -> list[can.Message]:
         values = self.fields(source)
-        if len(self.ids) == 1:
+        if self.single:
             values = (values,)
         frames: list[can.Message] = []
-        counters = self.counters
-        for index, can_id in enumerate(self.ids):
-            wire = values[index] * self.factors[index]
-            wrap = self.wraps[index]
+        append, pack, build = frames.append, FRAME.pack, CanFrame.data_frame
+        counters, node_id = self.counters, self.node_id
+        for index, (can_id, factor, wrap) in enumerate(self.specs):
+            wire = values[index] * factor
             if wrap is not None:
                 wire %= wrap
             if code is None:
@@ -106,20 +132,12 @@ class _GroupEncoder:
             else:
                 message_code = code
             try:
-                payload = FRAME.pack(self.node_id, DATA_TYPE_FLOAT, service, message_code, wire)
+                payload = pack(node_id, DATA_TYPE_FLOAT, service, message_code, wire)
             except OverflowError as error:
                 raise FrameError(
                     "out_of_range", f"ID {can_id}: {wire!r} overflows float32"
                 ) from error
-            frames.append(
-                CanFrame(
-                    timestamp=timestamp,
-                    arbitration_id=can_id,
-                    is_extended_id=False,
-                    dlc=FRAME_DLC,
-                    data=payload,
-                )
-            )
+            append(build(timestamp, can_id, payload))
         return frames
 
 

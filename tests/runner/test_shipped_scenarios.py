@@ -134,3 +134,31 @@ def test_signals_hold_the_required_columns_and_lane_votes(quick_options: RunOpti
     assert all(failed_b[i] == pytest.approx(20.0, abs=1e-3) for i in after)
     assert max(abs(voted[i] - truth[i]) for i in after) < 0.5
     assert all(not math.isnan(v) for v in voted)
+
+
+def test_garbage_frames_on_a_lane_bus_are_rejected_and_counted_by_every_lane_that_reads_it(
+    tmp_path: Path,
+) -> None:
+    """A ``garbage_frames`` fault puts random frames on lane B's bus (in-process interface,
+    batch reads): every FCC lane's receiver of that bus rejects and counts them, none of the
+    other buses sees one, and the run flies on."""
+    text = (configs_dir() / "scenarios" / "triplex_pitch_sas.toml").read_text()
+    text = text.replace("compare_without_sas = true", "compare_without_sas = false")
+    text += '\n[[faults]]\nt_s = 0.5\nlane = "B"\nkind = "garbage_frames"\nduration_s = 0.5\n'
+    path = tmp_path / "garbage.toml"
+    path.write_text(text)
+    outcome = run_scenario(
+        load_scenario(path),
+        RunOptions(
+            mode=RunMode.LOCKSTEP, duration_s=1.5, out=tmp_path / "run", report=False, zenoh=False
+        ),
+    )
+    rejects = outcome.summary["lanes"]["rejects"]
+    assert set(rejects) == {"A", "B", "C"}
+    garbage = [sum(rejects[lane]["B"].values()) for lane in "ABC"]
+    assert garbage[0] > 50 and garbage[0] == garbage[1] == garbage[2]  # 100 garbage frames
+    assert rejects["A"]["B"]["unknown_id"] > 0 or rejects["A"]["B"]["wrong_dlc"] > 0
+    for lane in "ABC":
+        for bus in ("A", "C"):
+            assert sum(rejects[lane][bus].values()) == 0
+    assert "lane_failed" not in [event["kind"] for event in outcome.summary["events"]]

@@ -197,3 +197,24 @@ def test_fuzzed_frames_are_counted_by_reason_and_never_delivered(id_map: IdMap) 
     assert all(count > 0 for count in counters.values()), counters
     assert accepted > 1000
     assert set(checked) == {s.group for s in id_map.lane_signals(LANE)}, checked
+
+
+def test_the_batch_path_rejects_and_counts_exactly_as_frame_by_frame(id_map: IdMap) -> None:
+    """``feed_batch`` (the rig's path: a bus's frames of a cycle at once) against ``feed``:
+    the same fuzzed frames, in batches of 1-40, give the same counters, losses and values."""
+    rng = random.Random(7)
+    source = _FrameSource(random.Random(20240602), id_map)
+    single = LaneReceiver(id_map, LANE)
+    batched = LaneReceiver(id_map, LANE)
+    t = 0.0
+    fed = 0
+    while fed < FRAMES:
+        batch = [source.next() for _ in range(rng.randint(1, 40))]
+        accepted = sum(single.feed(frame, t) for frame in batch)
+        assert batched.feed_batch(batch, t) == accepted
+        fed += len(batch)
+        assert _delivered_values(batched, t) == _delivered_values(single, t)
+        t += 1e-3
+    assert batched.counters() == single.counters()
+    assert all(count > 0 for reason, count in single.counters().items() if reason != "stale")
+    assert (batched.accepted, batched.lost_frames) == (single.accepted, single.lost_frames)
