@@ -19,13 +19,12 @@ from bench.lanes.channels import IN_PROCESS_INTERFACES, lane_bus_config
 from bench.paths import configs_dir
 from bench.scenario.model import LaneHosting, Rates, RunMode, Scenario
 from links.can.bus import BusConfig
-from links.can.idmap import IdMap, load_id_map
+from links.can.idmap import ID_MAP_FILE_NAME, IdMap, load_id_map
 from links.zenoh.session import DEFAULT_ENDPOINT
 from plant.aircraft import Aircraft, load_aircraft
 
 SEA_LEVEL_DENSITY_KG_M3 = 1.225
 """Air density where the aircraft file gives none (ISA sea level)."""
-ID_MAP_FILE = "canaerospace.toml"
 
 
 @dataclass(frozen=True, slots=True)
@@ -98,7 +97,7 @@ def describe(
     mode = mode or scenario.mode
     aircraft = load_aircraft(scenario.aircraft, configs_dir() / "aircraft")
     fcc = load_fcc_config(scenario.fcc, scenario.path, scenario.architecture)
-    id_map = load_id_map(configs_dir() / "can" / ID_MAP_FILE)
+    id_map = load_id_map(configs_dir() / "can" / ID_MAP_FILE_NAME)
     lanes = fcc.redundancy.architecture.lanes
     for index, fault in enumerate(scenario.faults):
         if fault.lane not in lanes:

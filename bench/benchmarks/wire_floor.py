@@ -1,7 +1,8 @@
 """The default scenario's CAN traffic with the bench's codecs and nothing else.
 
 Per FCC frame (200 per simulated second) the three AHRS samples are encoded and sent on
-their lanes' ``virtual`` buses, the FCC side drains the three buses, each of the three
+their lanes' buses (the scenario's interface, the in-process one by default), the FCC side
+drains the three buses, each of the three
 lanes checks every frame in its own receivers (as the rig's inline lanes do: a lane
 decodes the whole of its group), each lane encodes and sends its surface command, and the
 bench reads the nine command frames back into its receivers. No plant, no AHRS model, no
@@ -12,19 +13,16 @@ met by work on the rest.
 
 from __future__ import annotations
 
-import os
 import time
 
-import can
 import numpy as np
 
 from bench.benchmarks.rig_runs import DEFAULT_SCENARIO
 from bench.benchmarks.synthetic import synthetic_sample
-from bench.fcc.config import load_fcc_config
-from bench.paths import configs_dir
+from bench.run_description import describe
 from bench.scenario.loader import load_scenario
+from links.can.bus import open_bus, pending_frames
 from links.can.canaerospace import LaneEncoder
-from links.can.idmap import load_id_map
 from links.can.integrity import LaneReceiver
 from links.messages import SurfaceCommand
 from plant.state import Surfaces
@@ -36,19 +34,17 @@ def wire_only_speed(sim_s: float) -> tuple[float, float]:
     Frames are counted as the rig counts them: those the bench sends (AHRS) plus those it
     receives (commands), so the rate compares with the rig's frame rate row.
     """
-    id_map = load_id_map(configs_dir() / "can" / "canaerospace.toml")
-    scenario = load_scenario(DEFAULT_SCENARIO)
-    config = load_fcc_config(scenario.fcc, scenario.path, scenario.architecture)
-    lanes = config.redundancy.architecture.lanes  # every lane reads every sensor lane
-    fcc_hz = scenario.rates.fcc_hz  # = the AHRS rate: one sample per lane per FCC frame
+    description = describe(load_scenario(DEFAULT_SCENARIO))
+    id_map = description.id_map
+    lanes = description.lanes  # every lane reads every sensor lane
+    fcc_hz = description.rates.fcc_hz  # = the AHRS rate: one sample per lane per FCC frame
     frames_per_run = round(sim_s * fcc_hz)
     rng = np.random.default_rng(3)
     samples = [
         {lane: synthetic_sample(lane, seq, rng) for lane in lanes} for seq in range(frames_per_run)
     ]
-    tag = f"hilbench-bench-wire-{os.getpid()}"
-    bench_buses = {lane: can.Bus(interface="virtual", channel=f"{tag}-{lane}") for lane in lanes}
-    fcc_buses = {lane: can.Bus(interface="virtual", channel=f"{tag}-{lane}") for lane in lanes}
+    bench_buses = {lane: open_bus(description.buses[lane]) for lane in lanes}
+    fcc_buses = {lane: open_bus(description.buses[lane]) for lane in lanes}
     ahrs_encoders = {lane: LaneEncoder(id_map, lane) for lane in lanes}
     command_encoders = {lane: LaneEncoder(id_map, lane) for lane in lanes}
     lane_receivers = {
@@ -68,23 +64,18 @@ def wire_only_speed(sim_s: float) -> tuple[float, float]:
                     bus.send(frame)
                     sent[lane] += 1
                     counted += 1
-            pending: dict[str, list[can.Message]] = {lane: [] for lane in lanes}
-            for lane, bus in fcc_buses.items():
-                while (message := bus.recv(0.0)) is not None:
-                    pending[lane].append(message)
+            pending = {lane: pending_frames(bus) for lane, bus in fcc_buses.items()}
             for fcc in lanes:
                 for sensor, receiver in lane_receivers[fcc].items():
-                    for message in pending[sensor]:
-                        receiver.feed(message, now)
+                    receiver.feed_batch(pending[sensor], now)
                 command = SurfaceCommand(fcc, seq, now, surfaces)
                 for frame in command_encoders[fcc].encode_command(command, now):
                     fcc_buses[fcc].send(frame)
                     answered[fcc] += 1
             for lane, bus in bench_buses.items():
-                receiver = bench_receivers[lane]
-                while (message := bus.recv(0.0)) is not None:
-                    receiver.feed(message, now)
-                    counted += 1
+                commands = pending_frames(bus)
+                bench_receivers[lane].feed_batch(commands, now)
+                counted += len(commands)
         wall = time.perf_counter() - start
     finally:
         for bus in [*bench_buses.values(), *fcc_buses.values()]:

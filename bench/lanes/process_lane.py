@@ -61,25 +61,22 @@ import numpy as np
 
 from bench.clock import Clock, ScaledClock, WallClock
 from bench.errors import FccConfigError, ScenarioError
-from bench.fcc.config import load_fcc_config
 from bench.fcc.lane import FccLane
 from bench.lanes.channels import lane_bus_config
 from bench.lanes.parameters import ParameterInbox
 from bench.lanes.pilot import surfaces_from_controls
 from bench.lanes.report_codec import VOTED_SIGNALS, report_to_dict
-from bench.paths import configs_dir
+from bench.run_description import describe
 from bench.scenario.loader import load_scenario
+from bench.scenario.model import RunMode
 from links.can.bus import open_bus, pending_frames
 from links.can.canaerospace import LaneEncoder
-from links.can.idmap import ID_MAP_FILE_NAME, load_id_map
 from links.can.integrity import LaneReceiver
 from links.percentiles import p50_p99_max
 from links.zenoh.monitor import MonitorPublisher
 from links.zenoh.session import DEFAULT_ENDPOINT
-from plant.aircraft import load_aircraft
 from plant.state import AhrsSample, Surfaces
 
-SEA_LEVEL_DENSITY_KG_M3 = 1.225
 _PR_SET_PDEATHSIG = 1
 _TIMING_WINDOW = 1000
 """Lateness percentiles are over the last this many cycles."""
@@ -145,24 +142,22 @@ class LaneProcess:
 
     def __init__(self, options: LaneProcessOptions) -> None:
         self.options = options
-        scenario = load_scenario(options.scenario)
-        self.scenario = scenario
+        description = describe(load_scenario(options.scenario), mode=RunMode.REALTIME)
+        scenario = self.scenario = description.scenario
         self.run_name = options.run or scenario.name
-        config = load_fcc_config(scenario.fcc, scenario.path, scenario.architecture)
-        lanes = config.redundancy.architecture.lanes
+        lanes = description.lanes
         if options.lane not in lanes:
             raise ScenarioError(
                 scenario.path,
                 "redundancy.architecture",
                 f"no lane {options.lane!r} in {scenario.architecture} (lanes: {', '.join(lanes)})",
             )
-        self.aircraft = load_aircraft(scenario.aircraft, configs_dir() / "aircraft")
-        rho = self.aircraft.trim.rho_kg_m3 or SEA_LEVEL_DENSITY_KG_M3
-        self.qbar_pa = 0.5 * rho * self.aircraft.trim.U0_m_s**2
+        self.aircraft = description.aircraft
+        self.qbar_pa = description.qbar_pa
         self.period_s = 1.0 / scenario.rates.fcc_hz
         self.sample_period_s = 1.0 / scenario.rates.ahrs_hz
-        self.fcc = FccLane(options.lane, config, self.period_s)
-        id_map = load_id_map(configs_dir() / "can" / ID_MAP_FILE_NAME)
+        self.fcc = FccLane(options.lane, description.fcc, self.period_s)
+        id_map = description.id_map
         self.encoder = LaneEncoder(id_map, options.lane)
         sensor_lanes = tuple(dict.fromkeys((*self.fcc.group, options.lane)))
         self.receivers = {lane: LaneReceiver(id_map, lane) for lane in sensor_lanes}
