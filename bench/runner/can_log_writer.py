@@ -15,10 +15,7 @@ data frames that are nearly all of the traffic and cost a tenth as much to pickl
 
 from __future__ import annotations
 
-import contextlib
 import os
-import pickle
-import struct
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -26,33 +23,11 @@ from typing import IO, Any
 
 import can
 
+from bench.runner.child_pipe import idle_priority, read_chunk
 from links.can.logs import log_writer
-
-LENGTH = struct.Struct("<I")
-"""Each chunk on the pipe is its length, then that many bytes of pickle."""
 
 FrameRecord = tuple[float, int, bool, bool, int, bytes, Any]
 """A classic data frame: timestamp, arbitration id, extended, rx, dlc, data, channel."""
-
-
-def encode_chunk(value: object) -> bytes:
-    """``value`` pickled and length-prefixed, ready for the pipe."""
-    payload = pickle.dumps(value, pickle.HIGHEST_PROTOCOL)
-    return LENGTH.pack(len(payload)) + payload
-
-
-def read_chunk(stream: IO[bytes]) -> Any | None:
-    """The next chunk's value, or ``None`` at a clean end of file (``EOFError`` if cut)."""
-    head = stream.read(LENGTH.size)
-    if not head:
-        return None
-    if len(head) != LENGTH.size:
-        raise EOFError("the pipe ended inside a chunk's length")
-    (size,) = LENGTH.unpack(head)
-    payload = stream.read(size)
-    if len(payload) != size:
-        raise EOFError(f"the pipe ended {size - len(payload)} bytes short of a chunk")
-    return pickle.loads(payload)
 
 
 def as_message(frame: can.Message | FrameRecord) -> can.Message:
@@ -101,14 +76,6 @@ def _close(writers: list[list[can.Listener]], paths: Sequence[Sequence[str]]) ->
                 os.close(descriptor)
 
 
-def _idle_priority() -> None:
-    """Run only on CPU time nobody else wants (``SCHED_IDLE``): woken by a chunk, the writer
-    must never take the core from the run's 1 ms loop (at normal priority it did, and the
-    loop's overruns doubled). Where the policy is missing, the writer runs as it is."""
-    with contextlib.suppress(AttributeError, OSError):
-        os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))
-
-
 def serve(stdin: IO[bytes], stdout: IO[bytes]) -> None:
     """Open the logs named by the first chunk, then write every frame until end of file."""
     paths = read_chunk(stdin)
@@ -134,7 +101,7 @@ def serve(stdin: IO[bytes], stdout: IO[bytes]) -> None:
 
 def main() -> int:
     """Serve stdin until end of file; 0 when every log was written and closed."""
-    _idle_priority()
+    idle_priority()
     try:
         serve(sys.stdin.buffer, sys.stdout.buffer)
     except Exception as error:  # the run reads this line; the logs are closed by then

@@ -25,7 +25,8 @@ from typing import IO
 import can
 
 from bench.recording.errors import RecordingError
-from bench.runner.can_log_writer import FrameRecord, encode_chunk
+from bench.runner.can_log_writer import FrameRecord
+from bench.runner.child_pipe import encode_chunk
 
 PIPE_BYTES = 1 << 20
 """The pipe's buffer is raised to this where the kernel allows (seconds of frames)."""

@@ -2,13 +2,27 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
 from bench.runner.airframe import Airframe
-from bench.scenario.model import Scenario
-from bench.scenario.pilot_inputs import pilot_surfaces
+from bench.scenario.pilot_inputs import PilotInput, pilot_surfaces
 from plant.aircraft import Aircraft
 from plant.state import AircraftState, Surfaces
+
+
+@dataclass(frozen=True, slots=True)
+class ShadowJob:
+    """What the shadow flies: the aircraft (a shipped name or a file, loaded again here), the
+    pilot's inputs, the plant step, and the rows wanted (one every ``record_every`` steps,
+    ``rows`` of them)."""
+
+    aircraft: str
+    inputs: tuple[PilotInput, ...]
+    dt_s: float
+    record_every: int
+    rows: int
 
 
 class NoSasShadow:
@@ -18,8 +32,8 @@ class NoSasShadow:
     (:meth:`catch_up`), as long as it is caught up whenever its state is read.
     """
 
-    def __init__(self, aircraft: Aircraft, scenario: Scenario, dt_s: float) -> None:
-        self._inputs = scenario.inputs
+    def __init__(self, aircraft: Aircraft, inputs: Sequence[PilotInput], dt_s: float) -> None:
+        self._inputs = tuple(inputs)
         self._dt_s = dt_s
         self._airframe = Airframe(aircraft, dt_s)
         self._demand = Surfaces()
@@ -44,3 +58,40 @@ class NoSasShadow:
         self.steps += 1
         self._airframe.step(self._demand)
         self._demand = pilot_surfaces(self._inputs, t_s)
+
+
+NOSAS_COLUMNS = (
+    "q_dps",
+    "theta_deg",
+    "alpha_deg",
+    "nz_g",
+    "p_dps",
+    "r_dps",
+    "phi_deg",
+    "beta_deg",
+    "eta_deg",
+)
+
+
+def truth_columns(state: AircraftState) -> dict[str, float]:
+    """The truth columns of ``signals.csv`` (display units) for ``state``."""
+    deg = math.degrees
+    return {
+        "q_dps": deg(state.q),
+        "theta_deg": deg(state.theta),
+        "alpha_deg": deg(state.alpha),
+        "nz_g": state.nz_g,
+        "p_dps": deg(state.p),
+        "r_dps": deg(state.r),
+        "phi_deg": deg(state.phi),
+        "beta_deg": deg(state.beta),
+        "eta_deg": deg(state.surfaces.eta_rad),
+        "xi_deg": deg(state.surfaces.xi_rad),
+        "zeta_deg": deg(state.surfaces.zeta_rad),
+    }
+
+
+def nosas_values(state: AircraftState) -> tuple[float, ...]:
+    """The shadow's ``*_nosas`` columns of ``signals.csv`` (``NOSAS_COLUMNS`` order)."""
+    columns = truth_columns(state)
+    return tuple(columns[name] for name in NOSAS_COLUMNS)

@@ -35,11 +35,12 @@ from bench.recording import PercentileStats, RunFolder, RunRecorder, histogram
 from bench.run_description import RunDescription, describe
 from bench.runner.can_logs import CanLogProcess
 from bench.runner.capacity import PROBE_S, WARM_UP_SKIP_S, CapacityCheck, CapacityError
-from bench.runner.comparison import NoSasShadow
+from bench.runner.comparison import ShadowJob
 from bench.runner.loop_timing import LoopTimer, TimingStats
 from bench.runner.process_age import process_age_s
 from bench.runner.progress import ProgressLine
 from bench.runner.rig import BenchRig
+from bench.runner.shadow_process import ShadowProcess
 from bench.runner.signals import RowSnapshot, SignalRow
 from bench.runner.stop_signals import StopRequest, TerminatedError, stop_on_signals
 from bench.runner.vehicle import VehicleLink
@@ -137,7 +138,9 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
             endpoint = options.zenoh_endpoint or scenario.zenoh.listen[0]
             monitor = MonitorPublisher(scenario.name, endpoint)
             stack.callback(monitor.close)
-        shadow = _shadow(rig)
+        shadow = _shadow(rig, duration_s)
+        if shadow is not None:
+            stack.callback(shadow.close)
         row = SignalRow(rig.lanes, with_nosas=shadow is not None)
         recorder = RunRecorder(folder, row.columns)
         stack.callback(recorder.close)
@@ -198,6 +201,8 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
             summary = _summary(scenario, mode, seed, loop, rig, (wall_time, cpu_time), shadow)
             summary["timing"]["warm_up_cycles"] = warm_up_cycles
             summary["startup_s"] = startup_s
+            if shadow is not None and shadow.failure is not None:
+                summary["comparison_error"] = shadow.failure
             if loop.probe is not None and loop.probe.check is not None:
                 capacity = loop.probe.check
             if capacity is not None:
@@ -225,12 +230,19 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
     return RunOutcome(summary, folder.path, exit_code)
 
 
-def _shadow(rig: BenchRig) -> NoSasShadow | None:
-    """The no-SAS shadow of the rig's run, when the scenario compares."""
+def _shadow(rig: BenchRig, duration_s: float) -> ShadowProcess | None:
+    """The no-SAS shadow of the rig's run, in its own process, when the scenario compares."""
     description = rig.description
-    if not description.scenario.compare_without_sas:
+    scenario = description.scenario
+    if not scenario.compare_without_sas:
         return None
-    return NoSasShadow(description.aircraft, description.scenario, rig.schedule.dt_s)
+    rates = scenario.rates
+    record_every = round(rates.plant_hz / rates.record_hz)
+    cycles = round(duration_s * rates.plant_hz)
+    job = ShadowJob(
+        scenario.aircraft, scenario.inputs, rig.schedule.dt_s, record_every, cycles // record_every
+    )
+    return ShadowProcess(job)
 
 
 def _warm_up(description: RunDescription, stop: StopRequest) -> tuple[int, TimingStats, int]:
@@ -253,8 +265,7 @@ def _warm_up(description: RunDescription, stop: StopRequest) -> tuple[int, Timin
             sink.bind(("127.0.0.1", 0))
             vehicle = VehicleLink(rig, f"udpout:127.0.0.1:{sink.getsockname()[1]}", None)
             stack.callback(vehicle.close)
-        shadow = _shadow(rig)
-        row = SignalRow(rig.lanes, with_nosas=shadow is not None)
+        row = SignalRow(rig.lanes, with_nosas=False)  # the shadow is not the run's process
         folder = RunFolder.create(scenario.name, out=Path(tmp) / "run")
         recorder = RunRecorder(folder, row.columns)
         stack.callback(recorder.close)
@@ -267,7 +278,7 @@ def _warm_up(description: RunDescription, stop: StopRequest) -> tuple[int, Timin
             RunMode.LOCKSTEP,
             vehicle,
             None,
-            shadow,
+            None,
             None,
             None,
             stop,
@@ -312,7 +323,7 @@ class _RunLoop:
         mode: RunMode,
         vehicle: VehicleLink | None,
         monitor: MonitorPublisher | None,
-        shadow: NoSasShadow | None,
+        shadow: ShadowProcess | None,
         progress: ProgressLine | None,
         can_logs: CanLogProcess | None = None,
         stop: StopRequest | None = None,
@@ -404,8 +415,8 @@ class _RunLoop:
         """Work that may wait, done until shortly before the next deadline (in lockstep the
         clock stands still, so all of it): in an AHRS cycle the FCC side reads the frames
         just sent (else the next lane step does), then the waiting telemetry and monitor
-        messages go out, the rows of ``signals.csv`` are built and written, the no-SAS shadow
-        catches up, and the CAN log frames are handed to their writer."""
+        messages go out, the rows of ``signals.csv`` are built and written (with the no-SAS
+        shadow's values as they come), and the CAN log frames are handed to their writer."""
         now = self.clock.now
         stop_s = self.timer.deadline(step) - _SLACK_MARGIN_S
 
@@ -418,8 +429,6 @@ class _RunLoop:
         if not self._run_side_tasks(keep_going):
             return
         if not self._write_rows(keep_going):
-            return
-        if self.shadow is not None and not self.shadow.catch_up(step, keep_going):
             return
         if self.can_logs is not None:
             self.can_logs.write(keep_going)
@@ -452,19 +461,23 @@ class _RunLoop:
         self, keep_going: Callable[[], bool] = _always, limit: int | None = None
     ) -> bool:
         """Build and write the waiting rows, oldest first, while ``keep_going()`` and at most
-        ``limit`` of them; True when none is left. The no-SAS shadow is stepped up to each
-        row's step (never past the oldest waiting row, so its state is the row's)."""
+        ``limit`` of them; True when none is left. A row waits for the no-SAS shadow's values
+        of its step; in lockstep, or when the rows must be written (``keep_going`` is
+        ``_always``), the shadow is waited for."""
         rows, shadow = self._rows, self.shadow
+        wait = keep_going is _always or self.mode is RunMode.LOCKSTEP
         done = 0
         while rows:
             if done == limit:
                 return False
             snapshot = rows[0]
-            if shadow is not None and not shadow.catch_up(snapshot.step, keep_going):
-                return False
+            nosas = None
+            if shadow is not None:
+                nosas = shadow.values(snapshot.step // self.record_every - 1, wait=wait)
+                if nosas is None:
+                    return False
             if not keep_going():
                 return False
-            nosas = None if shadow is None else shadow.state
             self.recorder.append_row(self.row.values(snapshot, nosas))
             rows.popleft()
             done += 1
@@ -472,11 +485,9 @@ class _RunLoop:
 
     def finish(self) -> None:
         """Write the rows still waiting, close the transient windows still open and the
-        progress line; bring the no-SAS shadow up to the last completed step."""
+        progress line."""
         self._run_side_tasks()
         self._write_rows()
-        if self.shadow is not None:
-            self.shadow.catch_up(self.completed)
         for record in self.rig.transient_meter.finish():
             self._on_transient(record.to_dict())
         if self.progress is not None:
@@ -603,7 +614,7 @@ def _summary(
     loop: _RunLoop,
     rig: BenchRig,
     times_s: tuple[float, float],
-    shadow: NoSasShadow | None,
+    shadow: ShadowProcess | None,
 ) -> dict[str, Any]:
     wall_time_s, cpu_time_s = times_s
     stats = loop.timer.stats()
@@ -619,7 +630,7 @@ def _summary(
         applied_us = np.asarray(rig.latency.latencies(lane, applied=True)) * 1e6
         applied[f"can_{lane}"] = PercentileStats.from_samples(applied_us).to_dict()
     sim_time = loop.completed * rig.schedule.dt_s
-    measured = judge(scenario, loop, rig, shadow)
+    measured = judge(scenario, loop, rig, compared=shadow is not None)
     return {
         "verdict": measured.verdict,
         "scenario": scenario.name,

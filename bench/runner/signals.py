@@ -8,43 +8,17 @@ A row is taken in two steps: :meth:`SignalRow.snapshot` keeps references to the 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 from bench.recording import REQUIRED_SIGNAL_COLUMNS, voted_columns
+from bench.runner.comparison import NOSAS_COLUMNS, truth_columns
 from bench.runner.rig import BenchRig
 from plant.state import AhrsSample, AircraftState, Surfaces
 
 VOTED_SIGNALS = (("q_dps", "q"), ("p_dps", "p"), ("r_dps", "r"))
 """Voted signals recorded per lane: column stem and ``AhrsSample`` field."""
-NOSAS_COLUMNS = (
-    "q_dps",
-    "theta_deg",
-    "alpha_deg",
-    "nz_g",
-    "p_dps",
-    "r_dps",
-    "phi_deg",
-    "beta_deg",
-    "eta_deg",
-)
 _NAN = math.nan
-
-
-def _truth(state: AircraftState) -> dict[str, float]:
-    deg = math.degrees
-    return {
-        "q_dps": deg(state.q),
-        "theta_deg": deg(state.theta),
-        "alpha_deg": deg(state.alpha),
-        "nz_g": state.nz_g,
-        "p_dps": deg(state.p),
-        "r_dps": deg(state.r),
-        "phi_deg": deg(state.phi),
-        "beta_deg": deg(state.beta),
-        "eta_deg": deg(state.surfaces.eta_rad),
-        "xi_deg": deg(state.surfaces.xi_rad),
-        "zeta_deg": deg(state.surfaces.zeta_rad),
-    }
 
 
 @dataclass(frozen=True, slots=True)
@@ -85,12 +59,12 @@ class SignalRow:
             votes=rig.voted_rates(),
         )
 
-    def values(self, snapshot: RowSnapshot, nosas: AircraftState | None) -> list[float]:
-        """The row of ``snapshot``, with the no-SAS shadow's state at the same step (NaN for
-        a lane without a value)."""
+    def values(self, snapshot: RowSnapshot, nosas: Sequence[float] | None) -> list[float]:
+        """The row of ``snapshot``, with the no-SAS shadow's values at the same step
+        (``nosas_values``; NaN for a lane without a value)."""
         deg = math.degrees
         state = snapshot.state
-        named = _truth(state)
+        named = truth_columns(state)
         named["t_s"] = state.t_s
         demand = snapshot.demand
         named["eta_cmd_deg"] = deg(demand.eta_rad)
@@ -104,7 +78,6 @@ class SignalRow:
             voted = votes.get(field)
             named[f"{stem}_voted"] = _NAN if voted is None else deg(voted)
         if self.with_nosas and nosas is not None:
-            for name, value in _truth(nosas).items():
-                if name in NOSAS_COLUMNS:
-                    named[f"{name}_nosas"] = value
+            for name, value in zip(NOSAS_COLUMNS, nosas, strict=True):
+                named[f"{name}_nosas"] = value
         return [named.get(column, _NAN) for column in self.columns]

@@ -20,7 +20,6 @@ from bench.scenario.model import RunMode, Scenario
 from bench.scenario.pilot_inputs import Axis
 
 if TYPE_CHECKING:
-    from bench.runner.comparison import NoSasShadow
     from bench.runner.rig import BenchRig
     from bench.runner.run import _RunLoop
 
@@ -114,16 +113,14 @@ def detection_times(scenario: Scenario, events: list[dict[str, Any]]) -> list[fl
     return times
 
 
-def judge(
-    scenario: Scenario, loop: _RunLoop, rig: BenchRig, shadow: NoSasShadow | None
-) -> Judgement:
+def judge(scenario: Scenario, loop: _RunLoop, rig: BenchRig, *, compared: bool) -> Judgement:
     """Every criterion of ``scenario`` against what the run did."""
     criteria = scenario.criteria
     results: list[dict[str, Any]] = []
     comparison: dict[str, Any] | None = None
     loop.recorder.flush()
     needs_signals = criteria.min_damping is not None or criteria.max_damping is not None
-    if needs_signals or shadow is not None:
+    if needs_signals or compared:
         table = read_signals(loop.recorder.folder.signals_path)
         t = np.asarray(table.column("t_s"))
         column = {"q": "q_dps", "p": "p_dps", "r": "r_dps"}[criteria.damping_signal]
@@ -134,7 +131,7 @@ def judge(
             results.append(_criterion("min_damping", zeta, criteria.min_damping, False, why))
         if criteria.max_damping is not None:
             results.append(_criterion("max_damping", zeta, criteria.max_damping, True, why))
-        if shadow is not None:
+        if compared:
             without = measured_damping(scenario, t, np.asarray(table.column(f"{column}_nosas")))
             comparison = {
                 "label": "without SAS",

@@ -50,7 +50,7 @@ def _assert_rows_complete_with_the_shadow_at_their_step(csv: Path, duration_s: f
     expected = np.arange(1, round(duration_s * rates.record_hz) + 1) * every * dt_s
     np.testing.assert_allclose(times, expected, rtol=0.0, atol=1e-9)
     shadow = NoSasShadow(
-        load_aircraft(scenario.aircraft, configs_dir() / "aircraft"), scenario, dt_s
+        load_aircraft(scenario.aircraft, configs_dir() / "aircraft"), scenario.inputs, dt_s
     )
     for index in range(len(times)):
         assert shadow.catch_up((index + 1) * every)

@@ -1,0 +1,41 @@
+"""What the run's helper processes (the CAN log writer, the no-SAS shadow) share: chunks of
+pickle on a pipe, and the idle priority that keeps them off the run's core."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import pickle
+import struct
+from typing import IO, Any
+
+LENGTH = struct.Struct("<I")
+"""Each chunk on the pipe is its length, then that many bytes of pickle."""
+
+
+def encode_chunk(value: object) -> bytes:
+    """``value`` pickled and length-prefixed, ready for the pipe."""
+    payload = pickle.dumps(value, pickle.HIGHEST_PROTOCOL)
+    return LENGTH.pack(len(payload)) + payload
+
+
+def read_chunk(stream: IO[bytes]) -> Any | None:
+    """The next chunk's value, or ``None`` at a clean end of file (``EOFError`` if cut)."""
+    head = stream.read(LENGTH.size)
+    if not head:
+        return None
+    if len(head) != LENGTH.size:
+        raise EOFError("the pipe ended inside a chunk's length")
+    (size,) = LENGTH.unpack(head)
+    payload = stream.read(size)
+    if len(payload) != size:
+        raise EOFError(f"the pipe ended {size - len(payload)} bytes short of a chunk")
+    return pickle.loads(payload)
+
+
+def idle_priority() -> None:
+    """Run only on CPU time nobody else wants (``SCHED_IDLE``): a helper process must never
+    take the core from the run's 1 ms loop (the CAN log writer at normal priority did, and
+    the loop's overruns doubled). Where the policy is missing, the process runs as it is."""
+    with contextlib.suppress(AttributeError, OSError):
+        os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))
