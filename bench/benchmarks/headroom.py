@@ -13,7 +13,10 @@ the same run:
   Target: at most 40 %.
 * **Time to the first cycle** of ``hilbench run`` (the default real-time job, its warm-up and
   capacity check included) against a process that only imports the wire libraries (numpy,
-  python-can, pymavlink, zenoh). Target: at most 1.5 x.
+  python-can, pymavlink, zenoh). Target: at most 1.5 x. Both run with Python's bytecode cache
+  on (in a folder of the benchmark's own, warmed by a first run of each that is not counted),
+  as on a user's machine: with ``PYTHONDONTWRITEBYTECODE`` set, every start would recompile
+  the bench's modules (about 0.2 s here) while the installed libraries keep theirs.
 
 Runs alternate with their baselines, so a noisy stretch of the machine hits both alike.
 """
@@ -21,6 +24,7 @@ Runs alternate with their baselines, so a noisy stretch of the machine hits both
 from __future__ import annotations
 
 import json
+import os
 import statistics
 import subprocess
 import sys
@@ -103,14 +107,21 @@ def rig_summary(mode: RunMode, duration_s: float) -> dict[str, object]:
         return run_scenario(load_scenario(DEFAULT_SCENARIO), options).summary
 
 
-def startup_s(command: list[str]) -> float:
+def startup_s(command: list[str], env: dict[str, str]) -> float:
     """Wall seconds of ``command`` as a fresh process (its own start included)."""
     start = time.perf_counter()
-    subprocess.run(command, check=True, capture_output=True, timeout=300)
+    subprocess.run(command, check=True, capture_output=True, timeout=300, env=env)
     return time.perf_counter() - start
 
 
-def first_cycle_s() -> float:
+def bytecode_env(cache: Path) -> dict[str, str]:
+    """This process's environment with the bytecode cache on, kept in ``cache``."""
+    env = {key: value for key, value in os.environ.items() if key != "PYTHONDONTWRITEBYTECODE"}
+    env["PYTHONPYCACHEPREFIX"] = str(cache)
+    return env
+
+
+def first_cycle_s(env: dict[str, str]) -> float:
     """Seconds from the start of a ``hilbench run`` process to its first real-time cycle, as
     its summary reports it (``startup_s``)."""
     with tempfile.TemporaryDirectory(prefix="hilbench-bench-") as tmp, udp_sink() as port:
@@ -130,7 +141,7 @@ def first_cycle_s() -> float:
             "--mavlink-url",
             f"udpout:127.0.0.1:{port}",
         ]
-        subprocess.run(command, capture_output=True, timeout=300)
+        subprocess.run(command, capture_output=True, timeout=300, env=env)
         summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
         return float(summary["startup_s"])
 
@@ -157,12 +168,16 @@ def measure(profile: BenchProfile) -> list[BenchRow]:
         overruns.append(int(timing["overruns"]))
     starts: list[float] = []
     imports: list[float] = []
-    for repeat in range(profile.repeats):
-        for bench_first in (repeat % 2 == 0, repeat % 2 == 1):
-            if bench_first:
-                starts.append(first_cycle_s())
-            else:
-                imports.append(startup_s([sys.executable, "-c", WIRE_IMPORTS]))
+    with tempfile.TemporaryDirectory(prefix="hilbench-bench-pyc-") as cache:
+        env = bytecode_env(Path(cache))
+        first_cycle_s(env)  # fills the bytecode cache; not counted
+        startup_s([sys.executable, "-c", WIRE_IMPORTS], env)
+        for repeat in range(profile.repeats):
+            for bench_first in (repeat % 2 == 0, repeat % 2 == 1):
+                if bench_first:
+                    starts.append(first_cycle_s(env))
+                else:
+                    imports.append(startup_s([sys.executable, "-c", WIRE_IMPORTS], env))
     cpu, raw = statistics.median(rig_cpu), statistics.median(raw_cpu)
     load = statistics.median(loads)
     start, wire = statistics.median(starts), statistics.median(imports)
@@ -204,7 +219,8 @@ def measure(profile: BenchProfile) -> list[BenchRow]:
             f"<= {STARTUP_TARGET:g} x",
             start <= STARTUP_TARGET * wire,
             f"the default real-time job from process start to its first cycle (warm-up and "
-            f"capacity check included), medians of {profile.repeats}, alternating",
+            f"capacity check included), bytecode cache on for both, medians of "
+            f"{profile.repeats}, alternating",
         ),
     ]
 

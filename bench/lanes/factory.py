@@ -10,6 +10,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import can
 
@@ -17,22 +18,15 @@ from bench.errors import BenchError
 from bench.fcc.config import FccConfig
 from bench.fcc.lane import FccLane
 from bench.fcc.laws import ControlLaws
-from bench.lanes.hil_lanes import HilLaneSet, StepSource
 from bench.lanes.inline_lane import InlineFccLanes
-from bench.lanes.lane_sets import (
-    ExternalLaneSet,
-    FrameSend,
-    InlineLaneSet,
-    LaneSet,
-    ProcessLaneSet,
-    process_launches,
-)
-from bench.lanes.supervisor import LaneLaunch, LaneSupervisor
+from bench.lanes.lane_sets import ExternalLaneSet, FrameSend, InlineLaneSet, LaneSet
 from bench.scenario.model import LaneHosting, Scenario
 from links.can.idmap import IdMap
 from links.can.latency import LatencyTracker
-from links.mavlink.hil import HilConfig, HilEndpoint
 from plant.aircraft import Aircraft
+
+if TYPE_CHECKING:
+    from bench.lanes.hil_lanes import StepSource
 
 AUTOPILOT_WAIT_S = 30.0
 """How long an external-HIL run waits for the autopilot to connect before its loop starts."""
@@ -73,6 +67,9 @@ def build_lane_set(context: LaneSetContext) -> LaneSet:
         )
         return InlineLaneSet(inline, scenario.faults)
     if context.hosting is LaneHosting.PROCESS:
+        # imported only here: zenoh health and parameter channels, the supervisor
+        from bench.lanes.process_lane_set import ProcessLaneSet, process_launches
+        from bench.lanes.supervisor import LaneLaunch, LaneSupervisor
 
         def supervisor(launches: Sequence[LaneLaunch]) -> LaneSupervisor:
             return LaneSupervisor(
@@ -95,6 +92,9 @@ def build_lane_set(context: LaneSetContext) -> LaneSet:
             laws=ControlLaws(context.fcc_config.laws, context.fcc_dt_s),
         )
     if scenario.mavlink.hil_enabled:
+        from bench.lanes.hil_lanes import HilLaneSet  # only for an autopilot on MAVLink HIL
+        from links.mavlink.hil import HilConfig, HilEndpoint
+
         endpoint = HilEndpoint(
             HilConfig(host=scenario.mavlink.hil_host, port=scenario.mavlink.hil_port)
         )

@@ -144,7 +144,6 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
         row = SignalRow(rig.lanes, with_nosas=shadow is not None)
         recorder = RunRecorder(folder, row.columns)
         stack.callback(recorder.close)
-        can_logs.wait_ready()
         verdict_override: str | None = None
         warm_up_cycles = 0
         capacity: CapacityCheck | None = None
@@ -160,6 +159,7 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
                     )
                     if not capacity.fits and not options.force:
                         verdict_override = "refused"  # the run's loop does not start
+        can_logs.wait_ready()  # the writer has started meanwhile (a fresh interpreter)
         stack.enter_context(_setup_frozen())
         loop = _RunLoop(
             rig,
