@@ -7,9 +7,11 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import can
 import pytest
@@ -19,9 +21,14 @@ from bench.recording.readers import read_signals
 from bench.runner.run import WARM_UP_S, RunOptions, run_scenario
 from bench.runner.verdict import TIMING_CRITERIA
 from bench.scenario.loader import load_scenario
-from bench.scenario.model import RunMode
+from bench.scenario.model import OverloadAction, RunMode
 
 HILBENCH = [sys.executable, "-m", "bench.cli"]
+TO_THE_END = {"force": True, "on_overload": OverloadAction.CONTINUE}
+"""Run options of the tests that judge what a real-time run does, not how well this host keeps
+its deadlines (the timing criteria and ``hilbench bench`` do that): no capacity refusal and no
+stop when behind, so a slow or busy host flies the whole run, late."""
+TO_THE_END_ARGS = ["--force", "--on-overload", "continue"]
 
 
 def monitored_scenario(tmp_path: Path) -> Path:
@@ -47,22 +54,56 @@ def test_realtime_run_tracks_the_wall_clock(tmp_path: Path, free_port: Callable[
         zenoh_endpoint=f"tcp/127.0.0.1:{free_port()}",
         mavlink_url=f"udpout:127.0.0.1:{free_port(socket.SOCK_DGRAM)}",
         report=False,
+        **TO_THE_END,
     )
     summary = run_scenario(scenario, options).summary
     assert summary["mode"] == "realtime"
     assert summary["sim_time_s"] == pytest.approx(3.0, abs=1e-9)
-    assert abs(summary["wall_time_s"] - summary["sim_time_s"]) / summary["sim_time_s"] < 0.01
-    # the loop spins the last 0.5 ms before each 1 ms deadline: at least that much CPU
-    assert 0.4 * summary["wall_time_s"] < summary["cpu_time_s"] < 4.0 * summary["wall_time_s"]
-    lateness = summary["timing"]["lateness_us"]
+    timing = summary["timing"]
+    assert timing["cycles"] == 3000
+    # paced by the wall clock whatever the host's speed: never ahead of it (a loop that did
+    # not wait would fly the 3000 cycles in a fraction of the time), and behind it at the end
+    # by no more than the lateness it reports (absolute deadlines: a late cycle is caught up,
+    # not added to the schedule). How close a host keeps to its deadlines is judged by the
+    # run's timing criteria and measured by `hilbench bench --only lateness`, not here.
+    lateness = timing["lateness_us"]
+    wall, sim = summary["wall_time_s"], summary["sim_time_s"]
+    start_slack_s = 0.05  # the loop's clock starts a moment before the wall time is taken
+    assert sim - start_slack_s < wall <= sim + lateness["max"] * 1e-6 + start_slack_s
+    assert 0.0 < summary["cpu_time_s"] < 4.0 * wall
+    # the CPU time covers at least the cycles' own work (half of them took the median or more)
+    cycle_cpu_s = 0.5 * timing["cycles"] * timing["execution_cpu_us"]["p50"] * 1e-6
+    assert summary["cpu_time_s"] >= cycle_cpu_s > 0.0
     assert 0.0 <= lateness["p50"] <= lateness["p99"] <= lateness["max"]
     assert lateness["max"] > 0.0  # a real clock is never exactly on time
-    assert isinstance(summary["timing"]["overruns"], int)
-    assert summary["timing"]["cycles"] == 3000
+    assert isinstance(timing["overruns"], int)
+    assert 0 <= timing["overruns_machine"] <= timing["overruns"] <= timing["cycles"]
     for link, stats in summary["latency_us"].items():
         applied = summary["latency_applied_us"][link]
         assert stats["n"] > 0 and stats["p50"] > 0.0
         assert applied["n"] > 0 and applied["p50"] > stats["p50"]  # the manager comes last
+
+
+MONITOR_WAIT_S = 30.0
+"""Upper bound of the wait for the monitor's lines after the run (reached only on failure)."""
+
+
+def _payloads(lines: list[str], key: str) -> list[dict[str, Any]]:
+    """The JSON payloads of the monitor's ``<key> <json>`` lines for ``key``, in order."""
+    return [json.loads(line.split(" ", 1)[1]) for line in lines if line.startswith(f"{key} ")]
+
+
+def _monitor_saw_the_run(lines: list[str]) -> bool:
+    """Every topic the test looks for, B's failure and lane A's applied latency are there."""
+    keys = {line.split(" ", 1)[0] for line in lines if line.startswith("hilbench/")}
+    topics = ("timing", "vote/q", "events", "transients", "lanes/B", "latency/can_A")
+    if not {f"hilbench/monitored/{topic}" for topic in topics} <= keys:
+        return False
+    events = _payloads(lines, "hilbench/monitored/events")
+    latency = _payloads(lines, "hilbench/monitored/latency/can_A")
+    return any(e["kind"] == "lane_failed" and e["lane"] == "B" for e in events) and any(
+        m["applied_n"] > 0 for m in latency
+    )
 
 
 @pytest.mark.realtime
@@ -70,18 +111,30 @@ def test_monitor_in_another_process_sees_timing_votes_events_transients(
     tmp_path: Path, free_port: Callable[..., int]
 ) -> None:
     endpoint = f"tcp/127.0.0.1:{free_port()}"
+    # no --duration: it watches until the test has seen the run in its output (or the bound
+    # passed), then gets Ctrl-C, however long the run took on this host
     monitor = subprocess.Popen(
-        [*HILBENCH, "monitor", "--run", "monitored", "--connect", endpoint, "--duration", "10"],
+        [*HILBENCH, "monitor", "--run", "monitored", "--connect", endpoint],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
+    lines: list[str] = []
+
+    def read_lines() -> None:
+        assert monitor.stdout is not None
+        for line in monitor.stdout:  # the monitor flushes each batch of lines it prints
+            lines.append(line.rstrip("\n"))
+
+    reader = threading.Thread(target=read_lines, daemon=True)
+    reader.start()
     try:
         options = RunOptions(
             out=tmp_path / "run",
             zenoh_endpoint=endpoint,
             mavlink_url=f"udpout:127.0.0.1:{free_port(socket.SOCK_DGRAM)}",
             report=False,
+            **TO_THE_END,  # the fault at 1.5 s is flown however late the host runs
         )
         time.sleep(1.0)  # let the monitor process start; it waits for the bench either way
         outcome = run_scenario(load_scenario(monitored_scenario(tmp_path)), options)
@@ -92,27 +145,27 @@ def test_monitor_in_another_process_sees_timing_votes_events_transients(
             if not c["passed"] and c["name"] not in TIMING_CRITERIA
         ]
         assert not failed, failed
-        out, err = monitor.communicate(timeout=30)
+        deadline = time.monotonic() + MONITOR_WAIT_S
+        while not _monitor_saw_the_run(list(lines)) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        monitor.send_signal(signal.SIGINT)  # Ctrl-C: exits 0
+        monitor.wait(30)
+        reader.join(10)  # the rest of its output, to the end of the pipe
+        assert monitor.stderr is not None
+        err = monitor.stderr.read()  # connection progress only: small
     finally:
         monitor.kill()
         monitor.wait()
-    keys = [line.split(" ", 1)[0] for line in out.splitlines() if line.startswith("hilbench/")]
+    assert monitor.returncode == 0, err
+    keys = [line.split(" ", 1)[0] for line in lines if line.startswith("hilbench/")]
     assert "hilbench/monitored/timing" in keys, err
     assert "hilbench/monitored/vote/q" in keys
     assert "hilbench/monitored/events" in keys
     assert "hilbench/monitored/transients" in keys
     assert "hilbench/monitored/lanes/B" in keys
-    events = [
-        json.loads(line.split(" ", 1)[1])
-        for line in out.splitlines()
-        if line.startswith("hilbench/monitored/events ")
-    ]
+    events = _payloads(lines, "hilbench/monitored/events")
     assert any(e["kind"] == "lane_failed" and e["lane"] == "B" for e in events)
-    latency = [
-        json.loads(line.split(" ", 1)[1])
-        for line in out.splitlines()
-        if line.startswith("hilbench/monitored/latency/can_A ")
-    ]
+    latency = _payloads(lines, "hilbench/monitored/latency/can_A")
     assert latency and latency[-1]["applied_n"] > 0
     assert latency[-1]["applied_p50_us"] > latency[-1]["p50_us"] > 0.0
 
@@ -135,6 +188,7 @@ def test_interrupted_run_leaves_a_complete_folder(
             "--no-report",
             "--mavlink-url",
             f"udpout:127.0.0.1:{free_port(socket.SOCK_DGRAM)}",
+            *TO_THE_END_ARGS,  # still running when the signal comes, however slow the host
         ],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
@@ -182,6 +236,7 @@ def test_the_warm_up_runs_before_a_realtime_run_and_leaves_nothing_in_its_output
         mavlink_url=f"udpout:127.0.0.1:{free_port(socket.SOCK_DGRAM)}",
         report=False,
         warm_up=warm_up,
+        **TO_THE_END,
     )
     summary = run_scenario(scenario, options).summary
     expected = round(WARM_UP_S * scenario.rates.plant_hz) if warm_up else 0
