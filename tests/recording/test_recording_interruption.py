@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -19,6 +20,7 @@ from recording_data import recording_columns, synthetic_rows
 from bench.recording import (
     RunFolder,
     RunRecorder,
+    SignalSchemaError,
     SummaryError,
     read_events,
     read_signals,
@@ -135,7 +137,9 @@ def test_sigint_to_a_recording_process_leaves_a_complete_csv(tmp_path: Path) -> 
         while seen < 100 and time.monotonic() < deadline:
             time.sleep(0.05)
             if signals.exists():
-                seen = read_signals(signals).rows
+                # created a moment ago, its header line may not be written yet
+                with contextlib.suppress(SignalSchemaError):
+                    seen = read_signals(signals).rows
         assert seen >= 100, "the child never wrote rows"
         child.send_signal(signal.SIGINT)
         stdout, _ = child.communicate(timeout=20.0)

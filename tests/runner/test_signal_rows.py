@@ -20,7 +20,7 @@ from bench.recording.readers import read_signals
 from bench.runner.comparison import NoSasShadow
 from bench.runner.run import RunOptions, run_scenario
 from bench.scenario.loader import load_scenario
-from bench.scenario.model import RunMode
+from bench.scenario.model import OverloadAction, RunMode
 from plant.aircraft import load_aircraft
 
 NOSAS = {"q_dps": "q", "theta_deg": "theta", "alpha_deg": "alpha", "phi_deg": "phi"}
@@ -35,6 +35,9 @@ def _run(tmp_path: Path, mode: RunMode, duration_s: float, port: int) -> Path:
         zenoh=False,
         mavlink_url=f"udpout:127.0.0.1:{port}",
         report=False,
+        # every row is judged here, not the timing: a slow or busy host flies the whole run
+        force=True,
+        on_overload=OverloadAction.CONTINUE,
     )
     run_scenario(scenario, options)
     return tmp_path / mode.value / "signals.csv"
