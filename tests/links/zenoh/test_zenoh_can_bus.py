@@ -15,7 +15,22 @@ from links.errors import LinkConfigurationError
 from links.zenoh.can_bus import ENDPOINT_ENV, ZenohBus, channel_key
 from links.zenoh.session import ZenohEndpoints, close_session, open_session
 
-RECV_S = 2.0
+RECV_S = 10.0
+"""How long a test waits for a frame it expects (recv returns as soon as it comes: the bound is
+reached only when the frame is lost). Frames that must not come get a short wait instead."""
+BULK_S = 30.0
+"""How long a test waits for a whole series of frames it expects."""
+
+
+def _recv_series(bus: can.BusABC, count: int, limit_s: float = BULK_S) -> list[can.Message]:
+    """Up to ``count`` frames from ``bus``, in arrival order, within ``limit_s`` in all."""
+    deadline = time.monotonic() + limit_s
+    got: list[can.Message] = []
+    while len(got) < count and (remaining := deadline - time.monotonic()) > 0.0:
+        message = bus.recv(remaining)
+        if message is not None:
+            got.append(message)
+    return got
 
 
 @pytest.fixture
@@ -113,11 +128,12 @@ def test_filters_follow_busabc_semantics(endpoint: str) -> None:
         ]
         for arbitration_id, extended in sent:
             tx.send(can.Message(arbitration_id=arbitration_id, is_extended_id=extended))
-        got = [rx.recv(0.5) for _ in range(3)]
-        assert [(m.arbitration_id, m.is_extended_id) for m in got if m] == [
+        got = _recv_series(rx, 2)
+        assert [(m.arbitration_id, m.is_extended_id) for m in got] == [
             (0x105, False),
             (0x1ABCDE42, True),
         ]
+        assert rx.recv(0.5) is None  # the three others were filtered out
         rx.set_filters(None)
         tx.send(can.Message(arbitration_id=0x205, is_extended_id=False))
         assert rx.recv(RECV_S).arbitration_id == 0x205  # type: ignore[union-attr]
@@ -177,7 +193,7 @@ def test_shutdown_releases_a_reader_blocked_forever(endpoint: str) -> None:
     reader.start()
     time.sleep(0.1)
     bus.shutdown()
-    reader.join(5.0)
+    reader.join(BULK_S)
     assert not reader.is_alive()
     assert len(outcome) == 1
 
@@ -188,8 +204,8 @@ def test_ordering_of_1000_frames_is_preserved(pair: tuple[can.BusABC, can.BusABC
         bus1.send(
             can.Message(arbitration_id=i & 0x7FF, data=i.to_bytes(2, "big"), is_extended_id=False)
         )
-    got = [bus2.recv(RECV_S) for _ in range(1000)]
-    assert [int.from_bytes(m.data, "big") for m in got if m] == list(range(1000))
+    got = _recv_series(bus2, 1000)
+    assert [int.from_bytes(m.data, "big") for m in got] == list(range(1000))
 
 
 def test_each_receiver_gets_its_own_message_instance(endpoint: str) -> None:
@@ -207,7 +223,7 @@ def test_each_receiver_gets_its_own_message_instance(endpoint: str) -> None:
 def test_send_periodic_through_busabc(pair: tuple[can.BusABC, can.BusABC]) -> None:
     bus1, bus2 = pair
     task = bus1.send_periodic(can.Message(arbitration_id=0x42, is_extended_id=False), 0.01, 0.2)
-    got = [bus2.recv(1.0) for _ in range(3)]
+    got = [bus2.recv(RECV_S) for _ in range(3)]
     task.stop()
     assert all(m is not None and m.arbitration_id == 0x42 for m in got)
 
@@ -219,11 +235,12 @@ def test_full_rx_queue_drops_the_oldest_and_counts(endpoint: str) -> None:
     ):
         for i in range(12):
             tx.send(can.Message(arbitration_id=i, is_extended_id=False))
-        deadline = time.monotonic() + 5.0
+        deadline = time.monotonic() + BULK_S
         while rx.rx_overflows < 7 and time.monotonic() < deadline:
             time.sleep(0.01)
         assert rx.rx_overflows == 7
-        assert [rx.recv(0.5).arbitration_id for _ in range(5)] == list(range(7, 12))  # type: ignore[union-attr]
+        assert [m.arbitration_id for m in _recv_series(rx, 5)] == list(range(7, 12))
+        assert rx.recv(0.2) is None
 
 
 def test_garbage_on_the_channel_is_counted_and_skipped(endpoint: str) -> None:
@@ -234,6 +251,10 @@ def test_garbage_on_the_channel_is_counted_and_skipped(endpoint: str) -> None:
             raw.put(channel_key("g"), b"\x09" + bytes(40))
         finally:
             close_session(raw)
+        # counted as they arrive, by the bus's zenoh thread: wait for both, then for nothing
+        deadline = time.monotonic() + BULK_S
+        while bus.rx_errors < 2 and time.monotonic() < deadline:
+            time.sleep(0.01)
         assert bus.recv(0.3) is None
         assert bus.rx_errors == 2
 
@@ -303,13 +324,13 @@ def test_two_processes_exchange_1000_frames_in_order(endpoint: str, python: str)
                         arbitration_id=i & 0x7FE, data=i.to_bytes(4, "big"), is_extended_id=False
                     )
                 )
-            got = [bus.recv(RECV_S) for _ in range(1000)]
-            assert echo.wait(20) == 0
+            got = _recv_series(bus, 1000)
+            assert echo.wait(BULK_S) == 0
         finally:
             echo.kill()
             echo.wait()
-    assert [int.from_bytes(m.data, "big") for m in got if m] == list(range(1000))
-    assert all(m.arbitration_id == ((i & 0x7FE) + 1) for i, m in enumerate(got) if m)
+    assert [int.from_bytes(m.data, "big") for m in got] == list(range(1000))
+    assert all(m.arbitration_id == ((i & 0x7FE) + 1) for i, m in enumerate(got))
 
 
 MEMBER_SCRIPT = textwrap.dedent(
@@ -348,13 +369,13 @@ def test_two_members_of_one_hub_reach_each_other(endpoint: str, python: str) -> 
                 assert "member" in proc.stdout.readline()
             sender.communicate("go\n", timeout=20)
             line, _ = receiver.communicate(timeout=20)
-            at_hub = [hub.recv(RECV_S) for _ in range(50)]
+            at_hub = _recv_series(hub, 50)
         finally:
             for proc in procs:
                 proc.kill()
                 proc.wait()
     assert line.strip() == ",".join(str(i) for i in range(50))
-    assert [m.data[0] for m in at_hub if m] == list(range(50))
+    assert [m.data[0] for m in at_hub] == list(range(50))
 
 
 def test_congestion_mode_is_checked_and_drop_mode_still_delivers(endpoint: str) -> None:
