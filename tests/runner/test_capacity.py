@@ -4,23 +4,32 @@ stop of a run that falls behind beyond recovery (a host simulated 50 times slowe
 
 from __future__ import annotations
 
+import io
 import json
+import signal
 import socket
 import subprocess
 import sys
+import time
 from collections.abc import Callable
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
 from bench.clock import ScaledClock
+from bench.fcc.lane_state import LaneHealth
 from bench.paths import configs_dir
+from bench.report import build_report
 from bench.runner import run as run_module
 from bench.runner.capacity import CapacityError
+from bench.runner.progress import ProgressLine
 from bench.runner.run import RunOptions, run_scenario
 from bench.runner.verdict import DEFAULT_MAX_LATENESS_PERIODS, DEFAULT_MAX_OVERRUN_FRACTION
 from bench.scenario.loader import load_scenario
 from bench.scenario.model import OverloadAction, RunMode
+from links.errors import LinkConfigurationError
+from links.zenoh.monitor import MonitorSubscriber
 
 HILBENCH = [sys.executable, "-m", "bench.cli"]
 
@@ -216,3 +225,71 @@ def test_the_capacity_check_of_lanes_elsewhere_is_made_on_the_runs_first_second(
     assert summary["verdict"] == "refused"
     assert summary["capacity"]["source"] == "first 1 s of the run"
     assert summary["capacity"]["cycles"] == 200
+
+
+def test_execution_time_and_load_are_live_on_zenoh_on_the_progress_line_and_in_the_report(
+    tmp_path: Path, free_port: Callable[..., int]
+) -> None:
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    path = _scenario(tmp_path, "watched", "plant_hz = 200\nahrs_hz = 100\nfcc_hz = 100\n")
+    bench = subprocess.Popen(
+        [
+            *HILBENCH,
+            "run",
+            str(path),
+            "--duration",
+            "30",
+            "--force",
+            "--out",
+            str(tmp_path / "run"),
+            "--zenoh-endpoint",
+            endpoint,
+            "--mavlink-url",
+            f"udpout:127.0.0.1:{free_port(socket.SOCK_DGRAM)}",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    try:
+        deadline = time.monotonic() + 60.0
+        subscriber = None
+        while subscriber is None:
+            try:
+                subscriber = MonitorSubscriber(endpoint, run="watched")
+            except LinkConfigurationError:
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(0.2)
+        with subscriber:
+            timing = subscriber.wait_for(
+                lambda m: m.topic == "timing" and m.payload["cycles"] > 0, 60.0
+            )
+        assert timing is not None
+        payload = timing.payload
+        execution, load = payload["execution_us"], payload["load"]
+        assert 0.0 < execution["p50"] <= execution["p99"] <= execution["max"]
+        assert load["p99"] == pytest.approx(execution["p99"] / payload["period_us"])
+        assert payload["period_us"] == pytest.approx(5000.0)
+    finally:
+        bench.send_signal(signal.SIGINT)
+        bench.wait(60)
+    build_report(tmp_path / "run")
+    plot = tmp_path / "run" / "plot-execution.png"
+    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "plot-execution.png" in (tmp_path / "run" / "report.html").read_text()
+
+
+def test_the_progress_line_shows_the_recent_load() -> None:
+    stream = io.StringIO()
+    line = ProgressLine(10.0, stream)
+    rig = SimpleNamespace(  # what the progress line reads of a rig
+        lanes=("A", "B"),
+        manager=SimpleNamespace(
+            lanes=SimpleNamespace(health={"A": LaneHealth.HEALTHY, "B": LaneHealth.FAILED})
+        ),
+        sas_state=SimpleNamespace(value="engaged"),
+    )
+    line.update(1.0, rig, lambda: 0.34)  # type: ignore[arg-type]
+    line.close()
+    shown = stream.getvalue()
+    assert "load  34%" in shown and "SAS engaged" in shown and "B:failed" in shown
