@@ -31,8 +31,6 @@ SIGNALS = ("p", "q", "r", "ax", "ay", "az", "phi", "theta", "psi", "beta")
 
 FAULT_KINDS = ("hardover", "stuck", "drift", "noise", "dropout", "delay", "intermittent")
 
-_RATES = ("p", "q", "r")
-_ACCELS = ("ax", "ay", "az")
 _ANGLES = ("phi", "theta", "psi", "beta")
 
 
@@ -136,32 +134,34 @@ class AhrsLane:
         if cfg.vibration_hz > 0.0:
             vib = math.sin(2.0 * math.pi * cfg.vibration_hz * t)
         noise: list[float] = self._rng.standard_normal(10).tolist()
-        values: dict[str, float] = {}
-        for i, name in enumerate(_RATES):
-            values[name] = (
-                getattr(truth, name)
-                + cfg.rate_bias_rad_s[i]
-                + cfg.rate_noise_rad_s * noise[i]
-                + cfg.vibration_rate_rad_s * vib
-            )
-        for i, name in enumerate(_ACCELS):
-            values[name] = (
-                getattr(truth, name)
-                + cfg.accel_bias_m_s2[i]
-                + cfg.accel_noise_m_s2 * noise[3 + i]
-                + cfg.vibration_accel_m_s2 * vib
-            )
+        # written out signal by signal (the same sums in the same order as a loop over the
+        # names would make): this runs for every lane at every AHRS sample
+        rate_bias, rate_noise = cfg.rate_bias_rad_s, cfg.rate_noise_rad_s
+        rate_vib = cfg.vibration_rate_rad_s * vib
+        accel_bias, accel_noise = cfg.accel_bias_m_s2, cfg.accel_noise_m_s2
+        accel_vib = cfg.vibration_accel_m_s2 * vib
+        p = truth.p + rate_bias[0] + rate_noise * noise[0] + rate_vib
+        q = truth.q + rate_bias[1] + rate_noise * noise[1] + rate_vib
+        r = truth.r + rate_bias[2] + rate_noise * noise[2] + rate_vib
         if self._quaternion is None or self._last_t is None:
             self._quaternion = quaternion_from_euler(truth.phi, truth.theta, truth.psi)
         else:
-            self._quaternion = integrate_quaternion(
-                self._quaternion, values["p"], values["q"], values["r"], t - self._last_t
-            )
+            self._quaternion = integrate_quaternion(self._quaternion, p, q, r, t - self._last_t)
         self._last_t = t
         phi, theta, psi = euler_from_quaternion(self._quaternion)
-        for i, (name, angle) in enumerate((("phi", phi), ("theta", theta), ("psi", psi))):
-            values[name] = angle + cfg.angle_noise_rad * noise[6 + i]
-        values["beta"] = truth.beta + cfg.angle_noise_rad * noise[9]
+        angle_noise = cfg.angle_noise_rad
+        values = {
+            "p": p,
+            "q": q,
+            "r": r,
+            "ax": truth.ax + accel_bias[0] + accel_noise * noise[3] + accel_vib,
+            "ay": truth.ay + accel_bias[1] + accel_noise * noise[4] + accel_vib,
+            "az": truth.az + accel_bias[2] + accel_noise * noise[5] + accel_vib,
+            "phi": phi + angle_noise * noise[6],
+            "theta": theta + angle_noise * noise[7],
+            "psi": psi + angle_noise * noise[8],
+            "beta": truth.beta + angle_noise * noise[9],
+        }
         return _Measurement(t, values, self._quaternion)
 
     def sample(self, truth: AircraftState) -> AhrsSample | None:
