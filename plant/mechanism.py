@@ -13,7 +13,7 @@ The result is the demand handed to the power control unit (``plant.actuator``).
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from enum import StrEnum
 
 from plant.errors import ModelError
@@ -39,6 +39,8 @@ class MechanismMode(StrEnum):
 
 def mid_value(values: Sequence[float]) -> float:
     """The middle value; for an even count the mean of the two middle values."""
+    if len(values) == 3:
+        return mid_of_three(*values)
     if not values:
         raise ModelError("mid-value of no values")
     ordered = sorted(values)
@@ -46,6 +48,25 @@ def mid_value(values: Sequence[float]) -> float:
     if len(ordered) % 2:
         return ordered[half]
     return 0.5 * (ordered[half - 1] + ordered[half])
+
+
+def mid_of_three(a: float, b: float, c: float) -> float:
+    """``sorted((a, b, c))[1]`` by comparisons instead of a sort (the voters' hot path).
+
+    The very same object: of equal values (``0.0`` and ``-0.0``) the one the stable sort puts in
+    the middle. With a NaN there is no order, and the sort's answer depends on the comparisons
+    its algorithm happens to make, so that case is left to ``sorted`` itself.
+    """
+    if a != a or b != b or c != c:
+        return sorted((a, b, c))[1]
+    low, high = (b, a) if b < a else (a, b)
+    if c < low:
+        return low
+    return c if c < high else high
+
+
+def _mean(values: Sequence[float]) -> float:
+    return sum(values) / len(values)
 
 
 class LaneMechanism:
@@ -75,6 +96,12 @@ class LaneMechanism:
         self.lane_sum = lane_sum
         self.fade_s = fade_s
         self.authority = authority
+        self._combine: Callable[[Sequence[float]], float] = (
+            mid_value if lane_sum is LaneSum.MID_VALUE else _mean
+        )
+        self._limits = (
+            None if authority is None else (authority.eta_rad, authority.xi_rad, authority.zeta_rad)
+        )
         self._mode = MechanismMode.ENGAGED
         self._sas = Surfaces()
         self._fade_from = Surfaces()
@@ -104,7 +131,7 @@ class LaneMechanism:
         if self._mode is MechanismMode.ENGAGED:
             self._mode = MechanismMode.FROZEN
             if at is not None:
-                self._sas = self._clamp(at)
+                self._sas = self._clamp(at.eta_rad, at.xi_rad, at.zeta_rad)
 
     def revert(self) -> None:
         """Reversion to manual: remove the SAS contribution (faded over ``fade_s``)."""
@@ -123,18 +150,16 @@ class LaneMechanism:
         in a step the contribution holds its last value (the actuators stay where they are).
         ``dt_s`` advances the fade-out in manual mode.
         """
-        if not (math.isfinite(dt_s) and dt_s >= 0.0):
+        if not 0.0 <= dt_s < math.inf:  # also refuses NaN
             raise ModelError(f"dt_s must be a finite number >= 0, got {dt_s!r}")
         if self._mode is MechanismMode.ENGAGED and lane_demands:
+            demands = lane_demands.values()
+            combine = self._combine
+            eta, xi, zeta = pilot.eta_rad, pilot.xi_rad, pilot.zeta_rad
             self._sas = self._clamp(
-                Surfaces(
-                    *(
-                        self._combine(
-                            [getattr(d, axis) - getattr(pilot, axis) for d in lane_demands.values()]
-                        )
-                        for axis in _AXES
-                    )
-                )
+                combine([d.eta_rad - eta for d in demands]),
+                combine([d.xi_rad - xi for d in demands]),
+                combine([d.zeta_rad - zeta for d in demands]),
             )
         elif self._mode is MechanismMode.MANUAL:
             self._fade_elapsed_s += dt_s
@@ -151,18 +176,13 @@ class LaneMechanism:
             pilot.zeta_rad + self._sas.zeta_rad,
         )
 
-    def _combine(self, values: list[float]) -> float:
-        if self.lane_sum is LaneSum.MID_VALUE:
-            return mid_value(values)
-        return sum(values) / len(values)
-
-    def _clamp(self, sas: Surfaces) -> Surfaces:
-        if self.authority is None:
-            return sas
-        limits = self.authority
+    def _clamp(self, eta: float, xi: float, zeta: float) -> Surfaces:
+        """The SAS contribution ``(eta, xi, zeta)``, each axis limited to the stroke if any."""
+        if self._limits is None:
+            return Surfaces(eta, xi, zeta)
+        eta_limit, xi_limit, zeta_limit = self._limits
         return Surfaces(
-            *(
-                min(max(getattr(sas, axis), -getattr(limits, axis)), getattr(limits, axis))
-                for axis in _AXES
-            )
+            min(max(eta, -eta_limit), eta_limit),
+            min(max(xi, -xi_limit), xi_limit),
+            min(max(zeta, -zeta_limit), zeta_limit),
         )

@@ -7,18 +7,14 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from operator import attrgetter
 
 from bench.fcc.architecture import Architecture
-from bench.fcc.config import SENSOR_SIGNALS, FccConfig
+from bench.fcc.config import FccConfig
 from bench.fcc.laws import ControlLaws, LawsOutput
 from bench.fcc.monitors import MonitorReport, SensorMonitor
 from bench.fcc.voting import VoteResult
 from links.messages import SurfaceCommand
 from plant.state import AhrsSample, Surfaces
-
-_READ_SIGNAL = tuple((signal, attrgetter(signal)) for signal in SENSOR_SIGNALS)
-"""Each voted signal with the getter of its value from an ``AhrsSample``."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -63,13 +59,18 @@ class FccLane:
         own = samples.get(self.name)
         if own is not None:
             self._last_own_seq = own.seq
-        offered = [(lane, samples.get(lane)) for lane in self.group]
-        values = {
-            signal: {lane: None if sample is None else read(sample) for lane, sample in offered}
-            for signal, read in _READ_SIGNAL
-        }
-        votes, report = self.monitor.update(values)
-        p, q, r = (votes[signal].voted for signal in SENSOR_SIGNALS)
+        # the SENSOR_SIGNALS (p, q, r) of each sample, read once per sample
+        p_values: dict[str, float | None] = {}
+        q_values: dict[str, float | None] = {}
+        r_values: dict[str, float | None] = {}
+        for lane in self.group:
+            sample = samples.get(lane)
+            if sample is None:
+                p_values[lane] = q_values[lane] = r_values[lane] = None
+            else:
+                p_values[lane], q_values[lane], r_values[lane] = sample.p, sample.q, sample.r
+        votes, report = self.monitor.update({"p": p_values, "q": q_values, "r": r_values})
+        p, q, r = votes["p"].voted, votes["q"].voted, votes["r"].voted
         if p is None or q is None or r is None:
             return LaneOutput(self.name, None, votes, report, None)
         laws = self.laws.update(p, q, r, pilot, qbar_pa)

@@ -30,29 +30,49 @@ class LaneStateMachine:
 
     def __init__(self, lanes: Iterable[str]) -> None:
         self._health = {lane: LaneHealth.HEALTHY for lane in lanes}
+        self._unfailed = tuple(self._health)
+        self._snapshot: Mapping[str, LaneHealth] | None = None
 
     @property
     def health(self) -> Mapping[str, LaneHealth]:
         """Read-only view of every lane's health."""
         return MappingProxyType(self._health)
 
+    def snapshot(self) -> Mapping[str, LaneHealth]:
+        """Read-only copy of every lane's health now (the same object until one changes)."""
+        if self._snapshot is None:
+            self._snapshot = MappingProxyType(dict(self._health))
+        return self._snapshot
+
     def unfailed(self) -> tuple[str, ...]:
         """Lanes not failed (healthy or suspect), in order."""
-        return tuple(lane for lane, h in self._health.items() if h is not LaneHealth.FAILED)
+        return self._unfailed
 
     def update(
         self, t_s: float, suspects: Iterable[Miscompare], failures: Iterable[Failure]
     ) -> list[FccEvent]:
         """Apply one step's verdicts (from every monitor) and return the resulting events."""
         events: list[FccEvent] = []
+        health = self._health
         for failure in failures:
-            if self._health.get(failure.lane, LaneHealth.FAILED) is not LaneHealth.FAILED:
-                self._health[failure.lane] = LaneHealth.FAILED
+            if health.get(failure.lane, LaneHealth.FAILED) is not LaneHealth.FAILED:
+                health[failure.lane] = LaneHealth.FAILED
                 events.append(
                     FccEvent(
                         t_s, EventKind.LANE_FAILED, failure.lane, failure.signal, failure.reason
                     )
                 )
+        if events:
+            self._unfailed = tuple(lane for lane, h in health.items() if h is not LaneHealth.FAILED)
+        if suspects or LaneHealth.SUSPECT in health.values():
+            events += self._suspicions(t_s, suspects)
+        if events:
+            self._snapshot = None
+        return events
+
+    def _suspicions(self, t_s: float, suspects: Iterable[Miscompare]) -> list[FccEvent]:
+        """Healthy lanes miscomparing now become suspect, suspect ones that no longer do healthy."""
+        events: list[FccEvent] = []
         suspect_now: dict[str, Miscompare] = {}
         for miscompare in suspects:
             suspect_now.setdefault(miscompare.lane, miscompare)

@@ -45,9 +45,16 @@ class LawOutput:
     saturated: bool
 
 
-def _limited(delta_pilot_rad: float, sas_rad: float, authority_rad: float) -> LawOutput:
-    clipped = min(max(sas_rad, -authority_rad), authority_rad)
-    return LawOutput(delta_pilot_rad + clipped, clipped, clipped != sas_rad)
+LawStep = tuple[float, float, bool]
+"""A ``LawOutput``'s fields as a plain tuple (what the per-step path passes on)."""
+
+
+def _limited(delta_pilot_rad: float, sas_rad: float, authority_rad: float) -> LawStep:
+    # min(max(sas, -authority), authority) by the builtins' own comparisons, minus their calls
+    low = -authority_rad
+    clipped = low if low > sas_rad else sas_rad
+    clipped = authority_rad if authority_rad < clipped else clipped
+    return delta_pilot_rad + clipped, clipped, clipped != sas_rad
 
 
 def _notch(notch: NotchConfig | None, dt_s: float, axis: str) -> DiscreteFilter | None:
@@ -65,6 +72,10 @@ class PitchRateDamper:
 
     def update(self, q_rad_s: float, delta_pilot_rad: float, qbar_pa: float) -> LawOutput:
         """One FCC step: measured pitch rate, pilot tailplane input, dynamic pressure."""
+        return LawOutput(*self.step(q_rad_s, delta_pilot_rad, qbar_pa))
+
+    def step(self, q_rad_s: float, delta_pilot_rad: float, qbar_pa: float) -> LawStep:
+        """``update`` without building its ``LawOutput``."""
         rate = q_rad_s if self._notch is None else self._notch.update(q_rad_s)
         self.gain_s = self.config.schedule.gain_at(qbar_pa)
         return _limited(delta_pilot_rad, -self.gain_s * rate, self.config.authority_rad)
@@ -80,6 +91,10 @@ class RollRateDamper:
 
     def update(self, p_rad_s: float, delta_pilot_rad: float) -> LawOutput:
         """One FCC step: measured roll rate and pilot aileron input."""
+        return LawOutput(*self.step(p_rad_s, delta_pilot_rad))
+
+    def step(self, p_rad_s: float, delta_pilot_rad: float) -> LawStep:
+        """``update`` without building its ``LawOutput``."""
         rate = p_rad_s if self._notch is None else self._notch.update(p_rad_s)
         return _limited(delta_pilot_rad, -self.config.gain_s * rate, self.config.authority_rad)
 
@@ -95,6 +110,10 @@ class YawDamper:
 
     def update(self, r_rad_s: float, delta_pilot_rad: float) -> LawOutput:
         """One FCC step: measured yaw rate and pilot rudder input."""
+        return LawOutput(*self.step(r_rad_s, delta_pilot_rad))
+
+    def step(self, r_rad_s: float, delta_pilot_rad: float) -> LawStep:
+        """``update`` without building its ``LawOutput``."""
         rate = r_rad_s if self._notch is None else self._notch.update(r_rad_s)
         washed = self._bandpass.update(rate)
         return _limited(delta_pilot_rad, -self.config.gain_s * washed, self.config.authority_rad)
@@ -132,15 +151,16 @@ class ControlLaws:
 
     def update(self, p: float, q: float, r: float, pilot: Surfaces, qbar_pa: float) -> LawsOutput:
         """One FCC step from voted body rates (rad/s), pilot inputs and dynamic pressure."""
-        eta = self.pitch.update(q, pilot.eta_rad, qbar_pa)
-        xi = self.roll.update(p, pilot.xi_rad)
-        zeta = self.yaw.update(r, pilot.zeta_rad)
-        saturated = frozenset(
-            axis for axis, out in (("eta", eta), ("xi", xi), ("zeta", zeta)) if out.saturated
-        )
+        eta, eta_sas, eta_saturated = self.pitch.step(q, pilot.eta_rad, qbar_pa)
+        xi, xi_sas, xi_saturated = self.roll.step(p, pilot.xi_rad)
+        zeta, zeta_sas, zeta_saturated = self.yaw.step(r, pilot.zeta_rad)
+        saturated: frozenset[str] = frozenset()
+        if eta_saturated or xi_saturated or zeta_saturated:
+            hits = (("eta", eta_saturated), ("xi", xi_saturated), ("zeta", zeta_saturated))
+            saturated = frozenset(axis for axis, hit in hits if hit)
         return LawsOutput(
-            Surfaces(eta.surface_rad, xi.surface_rad, zeta.surface_rad),
-            Surfaces(eta.sas_rad, xi.sas_rad, zeta.sas_rad),
+            Surfaces(eta, xi, zeta),
+            Surfaces(eta_sas, xi_sas, zeta_sas),
             saturated,
             self.pitch.gain_s,
         )

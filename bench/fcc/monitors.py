@@ -13,11 +13,13 @@ runs in the redundancy manager over the lane commands and the actuator position.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping
-from dataclasses import dataclass, field
+from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Set as AbstractSet
+from dataclasses import dataclass
+from operator import attrgetter
 
 from bench.fcc.config import SENSOR_SIGNALS, SURFACE_AXES, MonitorConfig, OutputMonitorConfig
-from bench.fcc.voting import VoteResult, vote
+from bench.fcc.voting import VoteResult, usable, vote_result, voted_value
 from plant.state import Surfaces
 
 
@@ -64,85 +66,118 @@ class MonitorReport:
     disagreements: tuple[Disagreement, ...] = ()
 
 
-@dataclass(slots=True)
-class _Counters:
-    """Consecutive-miscompare counters keyed by (lane or pair, signal)."""
+class _SignalCounters:
+    """One signal's threshold, its texts and its consecutive-miscompare counters.
 
-    counts: dict[tuple[str, str], int] = field(default_factory=dict)
+    Counters persist across steps: a lane's deviation count is left as it is on a step it is
+    not compared (fewer than three lanes present), as is a pair's on a step it is not a pair.
+    ``missing`` and ``deviating`` hold only the counts that are not zero.
+    """
 
-    def tick(self, key: tuple[str, str], miscompare: bool) -> int:
-        count = self.counts.get(key, 0) + 1 if miscompare else 0
-        self.counts[key] = count
-        return count
+    __slots__ = ("deviating", "deviation_reason", "missing", "pairs", "threshold", "threshold_text")
+
+    def __init__(self, threshold: float) -> None:
+        self.threshold = threshold
+        self.threshold_text = f"{threshold:.4g}"
+        self.deviation_reason = f"differs from the voted value by more than {self.threshold_text}"
+        self.missing: dict[str, int] = {}
+        self.deviating: dict[str, int] = {}
+        self.pairs: dict[tuple[str, str], int] = {}
 
 
 class _CrossCompare:
-    """The shared voting-and-counting core of both monitors."""
+    """The shared counting core of both monitors over a fixed set of signals.
 
-    def __init__(self, lanes: Iterable[str], persistence: int) -> None:
+    ``active`` holds the lanes not failed, in order (kept up to date, as every step needs it);
+    lanes fail through ``_fail`` only, which also drops the shared report of a quiet step.
+    """
+
+    __slots__ = ("_quiet", "_signals", "active", "disagreements", "failed", "lanes", "persistence")
+
+    def __init__(
+        self, lanes: Iterable[str], persistence: int, thresholds: Mapping[str, float]
+    ) -> None:
         self.lanes = tuple(lanes)
         self.persistence = persistence
         self.failed: set[str] = set()
+        self.active = self.lanes
         self.disagreements: list[Disagreement] = []
-        self._counters = _Counters()
-        self._missing_keys: dict[str, str] = {}
+        self._signals = {
+            signal: _SignalCounters(threshold) for signal, threshold in thresholds.items()
+        }
+        self._quiet: MonitorReport | None = None  # the report of a step without any verdict
 
     def begin(self) -> None:
         """Start a step: disagreements are judged afresh."""
         self.disagreements = []
 
+    def exclude(self, lanes: AbstractSet[str]) -> None:
+        """Stop comparing ``lanes`` (failed by another monitor)."""
+        for lane in self.active:
+            if lane in lanes:
+                self._fail(lane)
+
     def compare(
         self,
         signal: str,
         values: Mapping[str, float | None],
-        threshold: float,
+        used: tuple[str, ...],
+        numbers: list[float],
+        voted: float | None,
         suspects: list[Miscompare],
         failures: list[Failure],
-    ) -> VoteResult:
-        """Vote ``signal`` over the unfailed lanes and count this step's miscompares."""
-        failed = self.failed
-        result = vote(signal, values, frozenset(failed))
-        counts = self._counters.counts
-        missing_key = self._missing_keys.get(signal)
-        if missing_key is None:
-            missing_key = self._missing_keys[signal] = f"{signal}:missing"
-        present: list[str] = []
-        for lane in [lane for lane in self.lanes if lane not in failed]:
-            key = (lane, missing_key)
-            if values.get(lane) is None:
-                count = counts[key] = counts.get(key, 0) + 1
-                self._judge(lane, signal, count, "no data", suspects, failures)
-            else:
-                counts[key] = 0
-                present.append(lane)
-        tick = self._counters.tick
-        voted = result.voted
+    ) -> None:
+        """Count this step's miscompares of the unfailed lanes on ``signal``.
+
+        ``used`` and ``numbers`` are what ``usable(values, self.failed)`` gave, ``voted`` their
+        vote (all taken before this call).
+        """
+        counters = self._signals[signal]
+        missing = counters.missing
+        present: Sequence[str]
+        readings: Sequence[float]
+        if used == self.active:  # every unfailed lane took part: none is missing
+            present, readings = used, numbers
+            if missing:
+                missing.clear()
+        else:
+            present, readings = [], []
+            for lane in self.active:
+                value = values.get(lane)
+                if value is None:
+                    count = missing[lane] = missing.get(lane, 0) + 1
+                    self._judge(lane, signal, count, "no data", suspects, failures)
+                else:
+                    missing.pop(lane, None)
+                    present.append(lane)
+                    readings.append(value)
+        threshold = counters.threshold
         if len(present) >= 3 and voted is not None:
-            for lane in present:
-                value = values[lane]
-                assert value is not None
-                count = tick((lane, signal), abs(value - voted) > threshold)
-                if count:
-                    reason = f"differs from the voted value by more than {threshold:.4g}"
-                    self._judge(lane, signal, count, reason, suspects, failures)
+            deviating = counters.deviating
+            for lane, value in zip(present, readings, strict=True):
+                if abs(value - voted) > threshold:
+                    count = deviating[lane] = deviating.get(lane, 0) + 1
+                    self._judge(lane, signal, count, counters.deviation_reason, suspects, failures)
+                elif deviating:
+                    deviating.pop(lane, None)
         elif len(present) == 2:
-            first, second = present
-            a, b = values[first], values[second]
-            assert a is not None and b is not None
-            key = (f"{first}/{second}", signal)
-            count = self._counters.tick(key, abs(a - b) > threshold)
+            first, second = pair = (present[0], present[1])
+            pairs = counters.pairs
+            count = pairs[pair] = (
+                pairs.get(pair, 0) + 1 if abs(readings[0] - readings[1]) > threshold else 0
+            )
             if count:
-                suspects.extend(Miscompare(lane, signal, count) for lane in present)
+                suspects.append(Miscompare(first, signal, count))
+                suspects.append(Miscompare(second, signal, count))
             if count >= self.persistence:
                 self.disagreements.append(
                     Disagreement(
-                        (first, second),
+                        pair,
                         signal,
-                        f"lanes {first} and {second} disagree by more than {threshold:.4g} "
-                        f"for {count} consecutive steps",
+                        f"lanes {first} and {second} disagree by more than "
+                        f"{counters.threshold_text} for {count} consecutive steps",
                     )
                 )
-        return result
 
     def _judge(
         self,
@@ -153,15 +188,23 @@ class _CrossCompare:
         suspects: list[Miscompare],
         failures: list[Failure],
     ) -> None:
-        if count == 0 or lane in self.failed:
-            return
         if count >= self.persistence:
-            self.failed.add(lane)
+            self._fail(lane)
             failures.append(Failure(lane, signal, f"{reason} for {count} consecutive steps"))
         else:
             suspects.append(Miscompare(lane, signal, count))
 
+    def _fail(self, lane: str) -> None:
+        self.failed.add(lane)
+        self.active = tuple(name for name in self.lanes if name not in self.failed)
+        self._quiet = None
+
     def report(self, suspects: list[Miscompare], failures: list[Failure]) -> MonitorReport:
+        """This step's report; a step without any verdict shares one report object."""
+        if not (suspects or failures or self.disagreements):
+            if self._quiet is None:
+                self._quiet = MonitorReport(failed=frozenset(self.failed))
+            return self._quiet
         return MonitorReport(
             tuple(s for s in suspects if s.lane not in self.failed),
             tuple(failures),
@@ -179,7 +222,8 @@ class SensorMonitor:
 
     def __init__(self, lanes: Iterable[str], config: MonitorConfig) -> None:
         self.config = config
-        self._core = _CrossCompare(lanes, config.persistence)
+        thresholds = {signal: config.thresholds_rad_s[signal] for signal in SENSOR_SIGNALS}
+        self._core = _CrossCompare(lanes, config.persistence, thresholds)
 
     @property
     def lanes(self) -> tuple[str, ...]:
@@ -192,18 +236,19 @@ class SensorMonitor:
         """``values[signal][lane]``: vote every signal and report this step's verdicts."""
         suspects: list[Miscompare] = []
         failures: list[Failure] = []
-        self._core.begin()
-        votes = {
-            signal: self._core.compare(
-                signal,
-                values[signal],
-                self.config.thresholds_rad_s[signal],
-                suspects,
-                failures,
-            )
-            for signal in SENSOR_SIGNALS
-        }
-        return votes, self._core.report(suspects, failures)
+        core = self._core
+        core.begin()
+        votes: dict[str, VoteResult] = {}
+        for signal in SENSOR_SIGNALS:
+            signal_values = values[signal]
+            used, numbers = usable(signal_values, core.failed)
+            result = votes[signal] = vote_result(signal, signal_values, used, numbers)
+            core.compare(signal, signal_values, used, numbers, result.voted, suspects, failures)
+        return votes, core.report(suspects, failures)
+
+
+_READ_AXIS = tuple((axis, attrgetter(f"{axis}_rad")) for axis in SURFACE_AXES)
+"""Each compared axis with the getter of its angle from a ``Surfaces``."""
 
 
 class OutputMonitor:
@@ -221,40 +266,50 @@ class OutputMonitor:
 
     def __init__(self, groups: Iterable[Iterable[str]], config: OutputMonitorConfig) -> None:
         self.config = config
-        self._groups = [_CrossCompare(group, config.persistence) for group in groups]
-        self._model: Surfaces | None = None
+        thresholds = dict.fromkeys(SURFACE_AXES, config.command_threshold_rad)
+        self._groups = [_CrossCompare(group, config.persistence, thresholds) for group in groups]
+        self._quiet: MonitorReport | None = None  # the report of a step without any verdict
+        self._model: tuple[float, float, float] | None = None  # (eta, xi, zeta) rad
         self._actuator_count = 0
 
     def exclude(self, lanes: Iterable[str]) -> None:
         """Stop comparing lanes already failed by another monitor."""
         names = set(lanes)
         for group in self._groups:
-            group.failed.update(names & set(group.lanes))
+            group.exclude(names)
+        self._quiet = None
 
     def update(self, commands: Mapping[str, Surfaces | None]) -> MonitorReport:
         """Cross-compare this step's lane commands (``None`` or absent: nothing was sent)."""
         suspects: list[Miscompare] = []
         failures: list[Failure] = []
-        failed: set[str] = set()
         disagreements: list[Disagreement] = []
         for group in self._groups:
             group.begin()
-            for axis in SURFACE_AXES:
-                values = {
-                    lane: None
-                    if (command := commands.get(lane)) is None
-                    else getattr(command, f"{axis}_rad")
-                    for lane in group.lanes
+            for axis, read in _READ_AXIS:
+                values: dict[str, float | None] = {
+                    lane: None if (command := commands.get(lane)) is None else read(command)
+                    for lane in group.active
                 }
-                group.compare(axis, values, self.config.command_threshold_rad, suspects, failures)
-            failed |= group.failed
+                used, numbers = usable(values, group.failed)
+                voted = voted_value(numbers) if numbers else None
+                group.compare(axis, values, used, numbers, voted, suspects, failures)
             disagreements += group.disagreements
+        if not (suspects or failures or disagreements):
+            if self._quiet is None:
+                self._quiet = MonitorReport(failed=self._failed())
+            return self._quiet
+        self._quiet = None
+        failed = self._failed()
         return MonitorReport(
             tuple(s for s in suspects if s.lane not in failed),
             tuple(failures),
-            frozenset(failed),
+            failed,
             tuple(disagreements),
         )
+
+    def _failed(self) -> frozenset[str]:
+        return frozenset().union(*(group.failed for group in self._groups))
 
     def check_actuator(
         self, demand: Surfaces, measured: Surfaces, dt_s: float
@@ -263,11 +318,11 @@ class OutputMonitor:
 
         Call once per step with that step's measured surface and the demand computed in it.
         """
-        if self._model is None:
-            self._model = measured
+        now = (measured.eta_rad, measured.xi_rad, measured.zeta_rad)
+        model = now if self._model is None else self._model
         worst_axis, worst = "", 0.0
-        for axis in SURFACE_AXES:
-            error = abs(getattr(measured, f"{axis}_rad") - getattr(self._model, f"{axis}_rad"))
+        for axis, value, modelled in zip(SURFACE_AXES, now, model, strict=True):
+            error = abs(value - modelled)
             if error > worst:
                 worst_axis, worst = axis, error
         self._actuator_count = (
@@ -275,12 +330,11 @@ class OutputMonitor:
         )
         tau = self.config.actuator_tau_s
         blend = 1.0 if tau == 0.0 else -math.expm1(-dt_s / tau)
-        self._model = Surfaces(
-            *(
-                getattr(self._model, f"{axis}_rad")
-                + blend * (getattr(demand, f"{axis}_rad") - getattr(self._model, f"{axis}_rad"))
-                for axis in SURFACE_AXES
-            )
+        eta, xi, zeta = model
+        self._model = (
+            eta + blend * (demand.eta_rad - eta),
+            xi + blend * (demand.xi_rad - xi),
+            zeta + blend * (demand.zeta_rad - zeta),
         )
         if self._actuator_count >= self.config.persistence:
             return Disagreement(

@@ -24,7 +24,6 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 from enum import StrEnum
-from types import MappingProxyType
 
 from bench.fcc.architecture import Architecture
 from bench.fcc.config import RedundancyConfig
@@ -68,6 +67,8 @@ class RedundancyManager:
         self.mechanism = LaneMechanism(self.architecture.lane_sum, config.fade_s, authority)
         self.lanes = LaneStateMachine(self.architecture.lanes)
         self.output_monitor = OutputMonitor(self.architecture.groups, config.output_monitor)
+        # the unfailed lanes when the output monitor was last told which ones to drop
+        self._compared = self.lanes.unfailed()
         self.history: list[FccEvent] = []
         self._sas = SasState.ENGAGED
         self._passive_since: float | None = None
@@ -134,7 +135,7 @@ class RedundancyManager:
         return ManagerOutput(
             demand,
             tuple(events),
-            MappingProxyType(dict(self.lanes.health)),
+            self.lanes.snapshot(),
             self._sas,
             self.mechanism.sas_contribution,
         )
@@ -150,24 +151,28 @@ class RedundancyManager:
         suspects: list[Miscompare] = []
         failures: list[Failure] = []
         disagreements: list[Disagreement] = []
-        unfailed = set(self.lanes.unfailed())
+        unfailed = self.lanes.unfailed()
         for lane, report in reports.items():
             if lane not in unfailed:
                 continue
             suspects.extend(report.suspects)
             failures.extend(report.failures)
+            # a lane already failed here needs no failure (the state machine would ignore it)
             failures.extend(
-                Failure(name, "", "isolated by a lane monitor") for name in report.failed
+                Failure(name, "", "isolated by a lane monitor")
+                for name in report.failed
+                if name in unfailed
             )
             disagreements.extend(report.disagreements)
-        self.output_monitor.exclude(
-            lane for lane in self.architecture.lanes if lane not in unfailed
-        )
+        if unfailed != self._compared:
+            self._compared = unfailed
+            self.output_monitor.exclude(
+                lane for lane in self.architecture.lanes if lane not in unfailed
+            )
         output = self.output_monitor.update(
             {
                 lane: None if (command := commands.get(lane)) is None else command.surfaces
-                for lane in self.architecture.lanes
-                if lane in unfailed
+                for lane in unfailed
             }
         )
         suspects.extend(output.suspects)
@@ -208,11 +213,11 @@ class RedundancyManager:
         self._to_passive(t_s, disagreement.reason, disagreement.signal, events)
 
     def _enough_lanes(self) -> bool:
-        unfailed = set(self.lanes.unfailed())
+        unfailed = self.lanes.unfailed()
         if self.architecture is Architecture.SIMPLEX:
             return bool(unfailed)
         if self.architecture is Architecture.DUAL_DUAL:
-            return any(set(group) <= unfailed for group in self.architecture.groups)
+            return any(set(group) <= set(unfailed) for group in self.architecture.groups)
         return len(unfailed) >= 2
 
     def _to_passive(self, t_s: float, reason: str, signal: str, events: list[FccEvent]) -> None:
