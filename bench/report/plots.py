@@ -297,40 +297,50 @@ def plot_lanes(data: RunData, path: Path) -> Plot | None:
     return _save(figure, path, "Lane values and votes", legend_below=below)
 
 
+def _is_histogram(entry: Any) -> bool:
+    """Whether ``entry`` is a well-formed ``histogram`` of the summary (edges, counts)."""
+    return (
+        isinstance(entry, dict)
+        and isinstance(entry.get("counts"), list)
+        and isinstance(entry.get("bin_edges_us"), list)
+        and bool(entry["counts"])
+        and len(entry["bin_edges_us"]) == len(entry["counts"]) + 1
+    )
+
+
+def _stairs(ax: Axes, entry: dict[str, Any], label: str) -> None:
+    """Draw a summary histogram as filled stairs."""
+    edges = np.asarray(entry["bin_edges_us"], dtype=np.float64)
+    counts = np.asarray(entry["counts"], dtype=np.float64)
+    ax.stairs(counts, edges, fill=True, alpha=0.6, label=label)
+
+
+def _mark(ax: Axes, value: Any, style: str, label: str) -> None:
+    """A vertical line at ``value`` µs, labelled with it (nothing when it is no number)."""
+    if isinstance(value, int | float) and value > 0:
+        ax.axvline(
+            value, color="black", linestyle=style, linewidth=1.0, label=f"{label} {value:.0f} µs"
+        )
+
+
 def plot_latency(data: RunData, path: Path) -> Plot | None:
     """Histogram of end-to-end latency per link, from the summary's ``latency_hist``."""
     hist = data.section("latency_hist")
     if not isinstance(hist, dict):
         return None
-    links = [
-        (str(link), entry)
-        for link, entry in sorted(hist.items())
-        if isinstance(entry, dict)
-        and isinstance(entry.get("counts"), list)
-        and isinstance(entry.get("bin_edges_us"), list)
-        and entry["counts"]
-        and len(entry["bin_edges_us"]) == len(entry["counts"]) + 1
-    ][:MAX_LATENCY_PANELS]
+    links = [(str(link), entry) for link, entry in sorted(hist.items()) if _is_histogram(entry)][
+        :MAX_LATENCY_PANELS
+    ]
     if not links:
         return None
     stats = data.section("latency_us") or {}
     figure, axes = _figure(len(links), share_time=False)
     for ax, (link, entry) in zip(axes, links, strict=True):
-        edges = np.asarray(entry["bin_edges_us"], dtype=np.float64)
-        counts = np.asarray(entry["counts"], dtype=np.float64)
-        ax.stairs(counts, edges, fill=True, alpha=0.6, label=link)
+        _stairs(ax, entry, link)
         link_stats = stats.get(link) if isinstance(stats, dict) else None
         if isinstance(link_stats, dict):
             for key, style in (("p50", "--"), ("p99", ":")):
-                value = link_stats.get(key)
-                if isinstance(value, int | float):
-                    ax.axvline(
-                        value,
-                        color="black",
-                        linestyle=style,
-                        linewidth=1.0,
-                        label=f"{key} {value:.0f} µs",
-                    )
+                _mark(ax, link_stats.get(key), style, key)
         ax.set_ylabel("samples")
         ax.grid(True, alpha=0.3)
         ax.legend(loc="upper right", fontsize=8)
@@ -343,35 +353,14 @@ def plot_execution(data: RunData, path: Path) -> Plot | None:
     summary's ``execution_hist`` and ``timing``."""
     entry = data.section("execution_hist")
     timing = data.section("timing")
-    if not (
-        isinstance(entry, dict)
-        and isinstance(timing, dict)
-        and isinstance(entry.get("counts"), list)
-        and isinstance(entry.get("bin_edges_us"), list)
-        and entry["counts"]
-        and len(entry["bin_edges_us"]) == len(entry["counts"]) + 1
-    ):
+    if not (_is_histogram(entry) and isinstance(timing, dict)):
         return None
     figure, axes = _figure(1, share_time=False)
     ax = axes[0]
-    edges = np.asarray(entry["bin_edges_us"], dtype=np.float64)
-    counts = np.asarray(entry["counts"], dtype=np.float64)
-    ax.stairs(counts, edges, fill=True, alpha=0.6, label="cycles")
+    _stairs(ax, entry, "cycles")
     execution = timing.get("execution_us")
-    p99 = execution.get("p99") if isinstance(execution, dict) else None
-    period = timing.get("period_us")
-    for value, style, label in (
-        (p99, ":", "p99"),
-        (period, "-", "period"),
-    ):
-        if isinstance(value, int | float) and value > 0:
-            ax.axvline(
-                value,
-                color="black",
-                linestyle=style,
-                linewidth=1.2,
-                label=f"{label} {value:.0f} µs",
-            )
+    _mark(ax, execution.get("p99") if isinstance(execution, dict) else None, ":", "p99")
+    _mark(ax, timing.get("period_us"), "-", "period")
     ax.set_yscale("log")
     ax.set_ylabel("cycles")
     ax.set_xlabel("execution time, wake-up to end of the cycle's work [µs]")
