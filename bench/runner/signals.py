@@ -46,6 +46,12 @@ class SignalRow:
         if with_nosas:
             columns.extend(f"{name}_nosas" for name in NOSAS_COLUMNS)
         self.columns = tuple(columns)
+        # the column names of each voted signal, worked out once rather than for every row
+        self._vote_keys = tuple(
+            (field, tuple(f"{stem}_{lane}" for lane in lanes), f"{stem}_voted")
+            for stem, field in VOTED_SIGNALS
+        )
+        self._nosas_keys = tuple(f"{name}_nosas" for name in NOSAS_COLUMNS)
 
     def snapshot(self, rig: BenchRig, step: int) -> RowSnapshot:
         """The rig's values for the row of plant step ``step`` (references, no formatting)."""
@@ -72,12 +78,12 @@ class SignalRow:
         named["zeta_cmd_deg"] = deg(demand.zeta_rad)
         named["sas_engaged"] = 1.0 if snapshot.sas_engaged else 0.0
         votes = snapshot.votes
-        for stem, field in VOTED_SIGNALS:
-            for lane, sample in zip(self.lanes, snapshot.samples, strict=True):
-                named[f"{stem}_{lane}"] = _NAN if sample is None else deg(getattr(sample, field))
+        samples = snapshot.samples
+        for field, lane_keys, voted_key in self._vote_keys:
+            for key, sample in zip(lane_keys, samples, strict=True):
+                named[key] = _NAN if sample is None else deg(getattr(sample, field))
             voted = votes.get(field)
-            named[f"{stem}_voted"] = _NAN if voted is None else deg(voted)
+            named[voted_key] = _NAN if voted is None else deg(voted)
         if self.with_nosas and nosas is not None:
-            for name, value in zip(NOSAS_COLUMNS, nosas, strict=True):
-                named[f"{name}_nosas"] = value
+            named.update(zip(self._nosas_keys, nosas, strict=True))
         return [named.get(column, _NAN) for column in self.columns]
