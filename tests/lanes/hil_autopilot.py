@@ -4,12 +4,14 @@ Usage: ``hil_autopilot.py PORT GAIN BIAS_DEG SECONDS``. Connects to ``tcp:127.0.
 bench listens, as PX4's simulator does), and answers every HIL_STATE_QUATERNION (the end of a
 bench step) with HIL_ACTUATOR_CONTROLS stamped with that step's ``time_usec``: elevator on
 channel 1 (PX4 fixed-wing order), normalised by 20 deg, ``eta = BIAS - GAIN * q`` where q is
-the pitch rate of the step's first HIL_SENSOR (deg/s). Stops when the bench closes the link
-or after SECONDS; prints ``{"answered": N}``.
+the pitch rate of the step's first HIL_SENSOR (deg/s). Stops when it finds the bench closed the
+link (pymavlink notices only when it next sends), on SIGTERM (the test's word that the run is
+over), or after SECONDS; prints ``{"answered": N}``.
 """
 
 import json
 import math
+import signal
 import sys
 import time
 
@@ -25,6 +27,8 @@ def main() -> None:
         float(sys.argv[3]),
         float(sys.argv[4]),
     )
+    stopped: list[int] = []
+    signal.signal(signal.SIGTERM, lambda signum, _frame: stopped.append(signum))
     deadline = time.monotonic() + 20.0
     while True:
         try:
@@ -39,7 +43,7 @@ def main() -> None:
     answered = 0
     q_dps = 0.0
     end = time.monotonic() + seconds
-    while time.monotonic() < end:
+    while time.monotonic() < end and not stopped:
         try:
             message = conn.recv_match(
                 type=["HIL_SENSOR", "HIL_STATE_QUATERNION"], blocking=True, timeout=0.5
