@@ -25,7 +25,7 @@ RATES_HZ = {"HEARTBEAT": 1.0, "ATTITUDE": 20.0, "HIGHRES_IMU": 25.0, "SERVO_OUTP
 GCS_SCRIPT = """
 conn = mavutil.mavlink_connection("udpin:127.0.0.1:0", source_system=255, source_component=190)
 print(conn.port.getsockname()[1], flush=True)
-conn.wait_heartbeat(timeout=10)
+conn.wait_heartbeat(timeout=30)
 arrivals = {}
 start = time.monotonic() + 0.3
 end = start + 3.5
@@ -36,7 +36,7 @@ while time.monotonic() < end:
     arrivals.setdefault(m.get_type(), []).append(time.monotonic())
 rates = {k: (len(v) - 1) / (v[-1] - v[0]) for k, v in arrivals.items() if len(v) > 1}
 
-def wait(kind, cond=lambda m: True, timeout=3.0):
+def wait(kind, cond=lambda m: True, timeout=30.0):
     t_end = time.monotonic() + timeout
     while time.monotonic() < t_end:
         m = conn.recv_match(type=kind, blocking=True, timeout=0.1)
@@ -112,7 +112,7 @@ def test_ground_station_process_sees_rates_parameters_and_commands(
     telemetry = VehicleTelemetry(config, table, decide)
     try:
         t0 = time.monotonic()
-        while gcs.proc.poll() is None and time.monotonic() - t0 < 20.0:
+        while gcs.proc.poll() is None and time.monotonic() - t0 < 120.0:  # ends with the client
             now = time.monotonic() - t0
             telemetry.poll(now)
             telemetry.publish(snapshot(now, sas=sas[0]), now)

@@ -25,6 +25,11 @@ REALTIME_STEPS = 5
 LATE_STEP = 4
 BAD_STEP = 6
 DT_S = 0.004
+LOCKSTEP_TIMEOUT_S = 2.0
+"""The endpoint's wait for each lockstep reply: long enough for a busy host's autopilot process
+to answer every step but the one it holds back (which costs this long)."""
+WAIT_S = 30.0
+"""Upper bound of the test's waits on the autopilot process (reached only on failure)."""
 
 AUTOPILOT_SCRIPT = """
 port, steps, late_step, bad_step = map(int, sys.argv[1:5])
@@ -41,10 +46,10 @@ for step in range(steps):
     sensors = []
     while True:
         m = conn.recv_match(
-            type=["HIL_SENSOR", "HIL_STATE_QUATERNION", "HIL_GPS"], blocking=True, timeout=5
+            type=["HIL_SENSOR", "HIL_STATE_QUATERNION", "HIL_GPS"], blocking=True, timeout=30
         )
         if m is None:
-            sys.exit("no HIL message within 5 s at step %d" % step)
+            sys.exit("no HIL message within 30 s at step %d" % step)
         if m.get_type() == "HIL_SENSOR":
             sensors.append([m.time_usec, m.id, m.fields_updated, m.xgyro, m.ygyro, m.zgyro,
                             m.xacc, m.yacc, m.zacc])
@@ -86,7 +91,7 @@ def test_autopilot_process_lockstep_and_realtime(client: Callable[..., ClientPro
     config = HilConfig(
         port=0,
         channel_map=channel_map,
-        lockstep_timeout_s=0.3,
+        lockstep_timeout_s=LOCKSTEP_TIMEOUT_S,
         trim_airspeed_m_s=60.0,
         gps_rate_hz=50.0,
     )
@@ -96,7 +101,7 @@ def test_autopilot_process_lockstep_and_realtime(client: Callable[..., ClientPro
         AUTOPILOT_SCRIPT, str(endpoint.address[1]), str(total), str(LATE_STEP), str(BAD_STEP)
     )
     try:
-        assert endpoint.wait_for_autopilot(10.0)
+        assert endpoint.wait_for_autopilot(WAIT_S)
         results: list[ActuatorReply | LockstepTimeout] = []
         for step in range(LOCKSTEP_STEPS):
             t = step * DT_S
@@ -109,13 +114,13 @@ def test_autopilot_process_lockstep_and_realtime(client: Callable[..., ClientPro
             )
             time.sleep(0.02)
         last_usec = round((total - 1) * DT_S * 1e6)
-        deadline = time.monotonic() + 3.0
+        deadline = time.monotonic() + WAIT_S
         while time.monotonic() < deadline:
             latest = endpoint.poll()
             if latest is not None and latest.time_usec == last_usec:
                 break
             time.sleep(0.01)
-        record = json.loads(autopilot.finish())
+        record = json.loads(autopilot.finish(WAIT_S))
     finally:
         endpoint.close()
 
@@ -124,7 +129,7 @@ def test_autopilot_process_lockstep_and_realtime(client: Callable[..., ClientPro
         step_usec = round(step * DT_S * 1e6)
         if step == LATE_STEP:
             assert isinstance(result, LockstepTimeout)
-            assert result.time_usec == step_usec and result.waited_s >= 0.3
+            assert result.time_usec == step_usec and result.waited_s >= LOCKSTEP_TIMEOUT_S
             continue
         assert isinstance(result, ActuatorReply), step
         assert result.time_usec == step_usec

@@ -52,7 +52,7 @@ def test_mavproxy_sees_vehicle_and_attitude(tmp_path: Path) -> None:
             answered = telemetry.link.counters.packets > 0
             return answered and {"HEARTBEAT", "ATTITUDE"} <= set(seen)
 
-        while time.monotonic() - t0 < 20.0 and not done():
+        while time.monotonic() - t0 < 60.0 and not done():  # MAVProxy starts slowly
             now = time.monotonic() - t0
             telemetry.poll(now)
             telemetry.publish(snapshot(now), now)

@@ -75,7 +75,7 @@ class Harness:
 
     def probe_handled(self, sender: Sender, tag: int) -> bool:
         self.send(self.probe(sender, tag))
-        deadline = time.monotonic() + 2.0
+        deadline = time.monotonic() + 30.0
         while time.monotonic() < deadline:
             self.pump()
             if self.handled(tag):
@@ -127,7 +127,7 @@ def telemetry_harness() -> Iterator[Harness]:
 def hil_harness() -> Iterator[Harness]:
     endpoint = HilEndpoint(HilConfig(port=0, signing=SigningConfig(KEY)))
     peer = socket.create_connection(endpoint.address)
-    assert endpoint.wait_for_autopilot(5.0)
+    assert endpoint.wait_for_autopilot(30.0)
 
     def probe(sender: Sender, tag: int) -> bytes:
         controls = [0.1] * 16

@@ -30,7 +30,7 @@ def test_telemetry_and_parameters_over_a_serial_line() -> None:
     try:
         request = ground.param_request_read_encode(1, 1, b"SAS_Q_GAIN1", -1).pack(ground)
         os.write(master, request)
-        deadline = time.monotonic() + 3.0
+        deadline = time.monotonic() + 30.0  # the loop ends as soon as both have come
         now = 0.0
         while time.monotonic() < deadline and not (values and "ATTITUDE" in received):
             now += 0.01

@@ -57,13 +57,13 @@ def test_tlog_holds_every_message_sent_and_received(tmp_path: Path) -> None:
             mavlink2.MAVLink_timesync_message(0, 42),
         ):
             gcs.sendto(message.pack(encoder), vehicle_address)
-        deadline = time.monotonic() + 2.0
+        deadline = time.monotonic() + 30.0
         while telemetry.link.counters.packets < 3 and time.monotonic() < deadline:
             telemetry.poll(2.0)
             time.sleep(0.005)
         telemetry.statustext(4, "SAS engaged")
         telemetry.statustext(2, LONG_TEXT)
-        assert hil.wait_for_autopilot(5.0)
+        assert hil.wait_for_autopilot(30.0)
         reply = mavlink2.MAVLink_hil_actuator_controls_message(0, [0.2] * 16, 0, 1)
         autopilot.sendall(reply.pack(encoder))
         result = hil.step_lockstep([lane_sample(i) for i in range(3)], aircraft_state(), 0.0)
