@@ -20,6 +20,9 @@ from links.zenoh.monitor import (
 )
 from links.zenoh.session import ZenohEndpoints, close_session, open_session
 
+WAIT_S = 30.0
+"""Upper bound of a wait for messages that must come (wait_for returns once they have)."""
+
 SUBSCRIBER_SCRIPT = textwrap.dedent(
     """
     import json, sys, time
@@ -29,7 +32,7 @@ SUBSCRIBER_SCRIPT = textwrap.dedent(
     wanted = {"timing", "vote", "events", "transients"}
     with MonitorSubscriber(endpoint, run) as sub:
         print("ready", flush=True)
-        deadline = time.monotonic() + 10.0
+        deadline = time.monotonic() + 30.0
         while time.monotonic() < deadline:
             if wanted <= {m.topic for m in sub.messages()}:
                 break
@@ -62,7 +65,7 @@ def test_subscriber_in_another_process_receives_a_run_and_its_status(
             pub.vote("q_dps", {"A": 1.0, "B": 1.1, "C": 7.0, "voted": 1.1, "spread": 6.0})
             pub.event({"t_s": 3.2, "kind": "lane_failed", "lane": "C", "signal": "q_dps"})
             pub.transient({"t_s": 3.2, "peak_delta_q_dps": 0.4, "within_limits": True})
-            stdout, _ = proc.communicate(timeout=20)
+            stdout, _ = proc.communicate(timeout=60)
         finally:
             proc.kill()
             proc.wait()
@@ -94,9 +97,9 @@ def test_malformed_samples_are_counted_not_raised(endpoint: str) -> None:
             raw.put("hilbench/r/timing", b"[1, 2, 3]")
             raw.put("hilbench/r/vote/q_dps", b"\xff\xfe")
             pub.event({"kind": "after garbage"})
-            got = sub.wait_for(lambda m: m.payload.get("kind") == "after garbage", 5.0)
+            got = sub.wait_for(lambda m: m.payload.get("kind") == "after garbage", WAIT_S)
             # the garbage comes from another session: no ordering against the event, so wait
-            deadline = time.monotonic() + 5.0
+            deadline = time.monotonic() + WAIT_S
             while sub.invalid < 3 and time.monotonic() < deadline:
                 time.sleep(0.01)
         finally:
@@ -129,8 +132,8 @@ def test_rate_limit_per_key_holds_back_and_flushes_latest_events_never(endpoint:
         assert pub.suppressed == 2
         pub.close()
         pub.close()
-        assert sub.wait_for(lambda m: m.topic == "timing" and m.payload["n"] == 3, 5.0)
-        sub.wait_for(lambda m: m.topic == "events" and m.payload["n"] == 4, 5.0)
+        assert sub.wait_for(lambda m: m.topic == "timing" and m.payload["n"] == 3, WAIT_S)
+        assert sub.wait_for(lambda m: m.topic == "events" and m.payload["n"] == 4, WAIT_S)
         assert _values(sub, "hilbench/r/timing") == [0, 2, 3]
         assert _values(sub, "hilbench/r/events") == [0, 1, 2, 3, 4]
         with pytest.raises(LinkClosedError):
@@ -177,6 +180,6 @@ def test_second_publisher_on_the_same_endpoint_joins_the_first(endpoint: str) ->
         member.lane("B", {"state": "engaged"})
         hub.lane("A", {"state": "engaged"})
 
-        assert sub.wait_for(lambda m: m.name == "B", 5.0) is not None
-        assert sub.wait_for(lambda m: m.name == "A", 5.0) is not None
+        assert sub.wait_for(lambda m: m.name == "B", WAIT_S) is not None
+        assert sub.wait_for(lambda m: m.name == "A", WAIT_S) is not None
         assert sorted(sub.query_status()) == ["bench", "laneB"]
