@@ -1,7 +1,9 @@
 """Sender or receiver process of the cross-process udp_multicast test (run inside a netns).
 
 ``receive``: opens the bus on a free port, prints ``{"port": N}``, feeds a LaneReceiver until
-the bus is idle, prints the counters as JSON. ``send PORT SAMPLES``: sends that many AHRS
+the test writes a line on its stdin (the sender is done) and the bus has then been idle for
+``DRAIN_S``, prints the counters as JSON. (Not on idleness alone: a sender held off the CPU
+for a while on a busy host is not done.) ``send PORT SAMPLES``: sends that many AHRS
 samples of lane A (10 frames each), prints the last message code per ID as JSON.
 """
 
@@ -9,6 +11,7 @@ from __future__ import annotations
 
 import json
 import random
+import select
 import socket
 import sys
 import time
@@ -19,8 +22,8 @@ from links.can.canaerospace import LaneEncoder
 from links.can.idmap import ID_MAP_FILE_NAME, load_id_map
 
 GROUP = "239.74.163.2"
-IDLE_S = 1.5
-DEADLINE_S = 30.0
+DRAIN_S = 0.5
+DEADLINE_S = 120.0
 
 
 def _free_udp_port() -> int:
@@ -43,13 +46,17 @@ def receive() -> None:
     receiver = LaneReceiver(id_map, "A")
     print(json.dumps({"port": port}), flush=True)
     received = 0
+    done = False
     start = last = time.monotonic()
     try:
         while time.monotonic() - start < DEADLINE_S:
             message = bus.recv(0.1)
             now = time.monotonic()
+            if not done and select.select([sys.stdin], [], [], 0.0)[0]:
+                sys.stdin.readline()
+                done, last = True, now
             if message is None:
-                if received and now - last > IDLE_S:
+                if done and now - last > DRAIN_S:
                     break
                 continue
             received += 1

@@ -33,7 +33,11 @@ def netns() -> Iterator[str]:
 def test_sender_and_receiver_processes_exchange_10000_frames(netns: str) -> None:
     prefix = ["ip", "netns", "exec", netns, sys.executable, str(PEER)]
     receiver = subprocess.Popen(
-        [*prefix, "receive"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        [*prefix, "receive"],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
     )
     try:
         assert receiver.stdout is not None
@@ -47,7 +51,7 @@ def test_sender_and_receiver_processes_exchange_10000_frames(netns: str) -> None
         )
         assert sender.returncode == 0, sender.stderr
         sent = json.loads(sender.stdout)
-        out, err = receiver.communicate(timeout=60)
+        out, err = receiver.communicate("sender done\n", timeout=60)  # it drains, reports
         assert receiver.returncode == 0, err
     finally:
         if receiver.poll() is None:
