@@ -19,7 +19,11 @@ from links.messages import SurfaceCommand
 from plant.state import Surfaces
 
 DELAY_S = 0.02
-WAIT_S = 0.1
+WAIT_S = 1.0
+"""The bench's wait: long enough that a busy host's sender thread answers well inside it."""
+ON_ARRIVAL_S = 0.1
+"""A command stamped this soon after its send was stamped on arrival (a tenth of the wait:
+a stamp taken when the wait ends would be almost the whole wait late)."""
 
 
 def test_a_command_is_stamped_when_it_arrives_not_when_the_wait_ends() -> None:
@@ -48,12 +52,14 @@ def test_a_command_is_stamped_when_it_arrives_not_when_the_wait_ends() -> None:
         rig.receive_commands_until(start + WAIT_S)
         returned = clock.now()
         sender.join()
-        command = rig.commands.receivers["A"].latest_command(returned)
+        assert sent_at, "the lane side never answered"
+        # the newest command as of just after its send (at the wait's end it is stale)
+        command = rig.commands.receivers["A"].latest_command(sent_at[0] + ON_ARRIVAL_S)
         assert command is not None
         assert command.surfaces.eta_rad == pytest.approx(0.01, abs=1e-6)
         assert returned >= start + WAIT_S
-        # stamped on arrival: within a few polls of the send, long before the wait ended
-        assert sent_at[0] <= command.t_s < sent_at[0] + 0.01 < start + WAIT_S
+        # stamped on arrival: soon after the send, long before the wait ended
+        assert sent_at[0] <= command.t_s < sent_at[0] + ON_ARRIVAL_S < start + WAIT_S
         assert rig.commands.frames_received == len(frames)
     finally:
         lane_side.shutdown()
