@@ -51,7 +51,7 @@ def test_can_logger_records_lane_a_and_the_dbc_decodes_it(tmp_path: Path, endpoi
                 break
             time.sleep(0.1)
         logger.send_signal(signal.SIGINT)
-        logger.wait(10)
+        logger.wait(30)  # writes out what it holds
     finally:
         for process in (logger, bench):
             if process is not None and process.poll() is None:

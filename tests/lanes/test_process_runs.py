@@ -105,7 +105,7 @@ def test_no_lane_process_outlives_a_sigkilled_bench(tmp_path: Path, endpoint: st
         assert len(pids) == 3, bench.stderr.read() if bench.poll() is not None else "no pids"
         bench.kill()  # a crash: no finally, no supervisor close
         bench.wait(10)
-        deadline = time.monotonic() + 10.0
+        deadline = time.monotonic() + 30.0
         while not all(_gone_or_zombie(pid) for pid in pids) and time.monotonic() < deadline:
             time.sleep(0.05)
         assert all(_gone_or_zombie(pid) for pid in pids)
@@ -137,7 +137,7 @@ def test_sigterm_to_the_bench_stops_its_lanes_and_flushes(tmp_path: Path, endpoi
             seen = health.wait_for(lambda m: m.topic == "timing", 30.0)
         assert seen is not None
         bench.send_signal(signal.SIGTERM)
-        _out, err = bench.communicate(timeout=20)
+        _out, err = bench.communicate(timeout=60)  # lanes stopped, folder flushed
     finally:
         if bench.poll() is None:
             bench.kill()

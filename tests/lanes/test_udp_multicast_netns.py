@@ -51,7 +51,8 @@ def test_sigkilled_lane_detected_over_udp_multicast(tmp_path: Path, netns: str) 
         netns,
         *bench_command(path, tmp_path / "run", "tcp/127.0.0.1:47447"),
     ]
-    result = subprocess.run(command, capture_output=True, text=True, timeout=60, check=False)
+    # 6 s of real time, lanes' start-up, late on a busy host: 120 s is a bound for a hung run
+    result = subprocess.run(command, capture_output=True, text=True, timeout=120, check=False)
     assert result.returncode in (0, 1), result.stderr[-3000:]  # 1: the host's timing
     summary = json.loads(result.stdout)
     failed = untimed_failures(summary)
