@@ -149,11 +149,16 @@ def test_sigterm_to_the_bench_stops_its_lanes_and_flushes(tmp_path: Path, endpoi
 
 
 def test_a_slow_clock_and_a_late_start_are_detected(tmp_path: Path, endpoint: str) -> None:
-    """B's clock at 5 % of real time sends a command every 0.2 s (stale after 0.1 s); C listens
-    but computes nothing for its first second: both fail on missing commands."""
+    """B's clock at 1 % of real time sends a command every second (stale after 0.1 s); C listens
+    but computes nothing for its first two seconds: both fail on missing commands.
+
+    The silences are long against the bench's own pace: a bench running late on a slow or busy
+    host (its cycles behind the lanes' wall clocks) still sees them. At 5 % (a command every
+    0.2 s) a bench below half real time saw B's commands as fresh, and a 1 s late start could
+    be over before a late bench's first cycles."""
     faults = (
-        '[[faults]]\nt_s = 0.0\nlane = "B"\nkind = "lane_slow_clock"\nmagnitude = 0.05\n\n'
-        '[[faults]]\nt_s = 1.0\nlane = "C"\nkind = "lane_late_start"\n'
+        '[[faults]]\nt_s = 0.0\nlane = "B"\nkind = "lane_slow_clock"\nmagnitude = 0.01\n\n'
+        '[[faults]]\nt_s = 2.0\nlane = "C"\nkind = "lane_late_start"\n'
     )
     path = variant(
         tmp_path,
@@ -169,5 +174,5 @@ def test_a_slow_clock_and_a_late_start_are_detected(tmp_path: Path, endpoint: st
     assert 0.0 < summary["detection_time_s"]["C"] <= 0.25  # from the start: silent from t = 0
     assert 0.0 < summary["detection_time_s"]["B"] <= 1.0
     reports = summary["lanes"]["reports"]
-    assert reports["B"]["clock_rate"] == 0.05
+    assert reports["B"]["clock_rate"] == 0.01
     assert summary["lanes"]["health"]["A"] == "healthy"
