@@ -95,6 +95,11 @@ def multicast_lane_run(duration_s: float) -> dict[str, Any]:
                 "--no-mavlink",
                 "--no-report",
                 "--json",
+                # the latency is measured here, on whatever the host holds: no capacity
+                # refusal, no stop when behind (the timing figures are the lateness rows')
+                "--force",
+                "--on-overload",
+                "continue",
             ]
             try:
                 result = subprocess.run(
