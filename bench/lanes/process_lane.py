@@ -226,9 +226,9 @@ class LaneProcess:
                 self.skipped += missed
                 self.overruns += 1
             self._lateness.append(max(0.0, now - due) / self.options.clock_rate)
-            started = time.perf_counter()
+            started = time.thread_time()
             self.step(now, computing=now >= compute_from)
-            self._execution.append(time.perf_counter() - started)
+            self._execution.append(time.thread_time() - started)
             last = now
 
     def _wait_until_due(
@@ -381,9 +381,10 @@ class LaneProcess:
         self.publisher.lane(health_name(self.options.lane), payload)
 
     def execution_us(self) -> dict[str, float]:
-        """p50, p99 and max wall time of the recent steps (receive, vote, laws, send,
+        """p50, p99 and max CPU time of the recent steps (receive, vote, laws, send,
         health), microseconds: the lane's execution time, whose p99 over its period is its
-        load."""
+        load (CPU time, as the bench's own capacity check: with four processes on two cores
+        the wall time of a step also counts the moments another process had the core)."""
         if not self._execution:
             return {"p50": math.nan, "p99": math.nan, "max": math.nan}
         p50, p99, peak = p50_p99_max(np.asarray(self._execution) * 1e6)
