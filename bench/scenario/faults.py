@@ -14,7 +14,9 @@ class FaultKind(StrEnum):
     lane's FCC (SIGKILL of its process in multi-process runs, its computation in-process).
     Process lanes only: ``lane_hang`` SIGSTOPs the lane process (with ``duration_s``, SIGCONT
     after it), ``lane_slow_clock`` starts the lane on a clock running ``magnitude`` times real
-    time, ``lane_late_start`` starts its computing ``t_s`` seconds after the run starts.
+    time, ``lane_late_start`` starts its computing ``t_s`` seconds after the lane's own loop
+    starts (which is a little before the run's first cycle: 0.06-0.3 s here, the bench's
+    warm-up and set-up after the lanes are ready).
     """
 
     HARDOVER = "hardover"
