@@ -17,6 +17,7 @@ import sys
 import time
 from pathlib import Path
 
+from bench.netns import require_own_network_namespace
 from links.can.bus import BusConfig, open_bus
 from links.can.canaerospace import LaneEncoder
 from links.can.idmap import ID_MAP_FILE_NAME, load_id_map
@@ -97,6 +98,7 @@ def send(port: int, samples: int) -> None:
 
 
 if __name__ == "__main__":
+    require_own_network_namespace("can_udp_peer")  # never on the host's own network
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     if sys.argv[1] == "receive":
         receive()
