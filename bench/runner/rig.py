@@ -81,6 +81,7 @@ class BenchRig:
         self.airframe = Airframe(description.aircraft, schedule.dt_s)
         self.demand = Surfaces()
         self.pilot = Surfaces()
+        self._qbar_pa = description.qbar_pa  # worked out once, read at every lane step
         self.fault_times = {  # a late-starting lane is silent from the start
             fault.lane: 0.0 if fault.kind is FaultKind.LANE_LATE_START else fault.t_s
             for fault in reversed(scenario.faults)
@@ -152,9 +153,7 @@ class BenchRig:
             self.ahrs.transmit(self.airframe.state, now)
         lanes_due = schedule.lanes_due(k)
         for lane in lanes_due:
-            self.lane_outputs[lane] = self._fcc.step_lane(
-                lane, now, self.pilot, self.description.qbar_pa
-            )
+            self.lane_outputs[lane] = self._fcc.step_lane(lane, now, self.pilot, self._qbar_pa)
         if lanes_due or manager_due or self.waits_on_commands:
             self.commands.receive()
         if manager_due:
