@@ -51,6 +51,7 @@ from bench.runner.stop_signals import StopRequest, TerminatedError, stop_on_sign
 from bench.runner.vehicle import VehicleLink
 from bench.runner.verdict import judge
 from bench.scenario.model import LaneHosting, OverloadAction, RunMode, Scenario
+from links.zenoh.denial_log import DenialLog, access_control_enabled
 from links.zenoh.monitor import MonitorPublisher
 
 EXIT_PASS = 0
@@ -138,6 +139,9 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
         scenario.name, base_dir=options.base_dir, out=options.out, overwrite=options.overwrite
     )
     with ExitStack() as stack, stop_on_signals() as stop:
+        denial_log = None  # the hub's access-control refusals, counted from zenoh's log
+        if access_control_enabled(scenario.zenoh.security):
+            denial_log = stack.enter_context(DenialLog(folder.path / "zenoh.log"))
         reference, replay_stopped = _transient_reference(description, duration_s, options, stop)
         recording = start_recording(
             description, folder.path, mcap=options.mcap, foxglove_port=options.foxglove_port
@@ -254,6 +258,8 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
                 verdict_override = "refused"
             if verdict_override is not None:
                 summary["verdict"] = verdict_override
+            if denial_log is not None:
+                summary["zenoh"] = _zenoh_denials(denial_log)
             recorder.write_summary(summary)
             recorder.close()
             if monitor is not None:
@@ -271,6 +277,24 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
         build_report(folder.path)
     exit_code = EXIT_PASS if summary["verdict"] == "pass" else EXIT_FAIL
     return RunOutcome(summary, folder.path, exit_code)
+
+
+def _zenoh_denials(log: DenialLog) -> dict[str, Any]:
+    """``summary.zenoh``: what the hub's access control refused so far and where it is logged;
+    said on standard error too, since a refused write changed nothing."""
+    denials = log.denials()
+    if denials.refused:
+        listed = "; ".join(f"{count} x {what}" for what, count in sorted(denials.refused.items()))
+        print(
+            f"hilbench: zenoh access control refused {listed} (logged in {log.path})",
+            file=sys.stderr,
+        )
+    return {
+        "denied": sum(denials.refused.values()),
+        "denied_by": denials.refused,
+        "write_denied_keys": list(denials.write_denied_keys),
+        "log": log.path.name,
+    }
 
 
 def _transient_reference(

@@ -16,6 +16,7 @@ from typing import Any
 
 import pytest
 import trustme
+import zenoh
 
 from bench.lanes.parameters import ParameterInbox, ParameterSender, params_key
 from bench.paths import configs_dir
@@ -54,7 +55,7 @@ id = "watch"
 permission = "allow"
 flows = ["ingress"]
 messages = ["declare_subscriber", "query"]
-key_exprs = ["hilbench/**"]
+key_exprs = ["hilbench/**", "hilbench/**/@sync"]
 
 [[links.zenoh.access_control.rules]]
 id = "be-told"
@@ -103,6 +104,20 @@ def secure(tmp_path: Path) -> tuple[Path, dict[str, Any], int]:
     path = tmp_path / "secure.toml"
     path.write_text(text + PROFILE.format(port=port))
     return path, load_scenario(path).zenoh.security, port
+
+
+def _join_when_up(
+    endpoints: ZenohEndpoints, bench: subprocess.Popen[str], deadline_s: float = 120.0
+) -> zenoh.Session:
+    """A session joined to the hub that the starting ``bench`` opens once it is ready."""
+    deadline = time.monotonic() + deadline_s
+    while True:
+        try:
+            return open_session(endpoints)
+        except LinkConfigurationError:
+            if bench.poll() is not None or time.monotonic() > deadline:
+                raise
+            time.sleep(0.2)
 
 
 def _as(security: dict[str, Any], user: str | None, password: str | None) -> dict[str, Any]:
@@ -215,42 +230,55 @@ def test_the_secure_profiles_run_passes_and_is_watched_by_a_monitor(
         stderr=subprocess.PIPE,
         text=True,
     )
+    watcher = subprocess.Popen(  # joins when the bench's hub is up
+        [
+            *base,
+            "monitor",
+            "--connect",
+            f"tls/localhost:{port}",
+            "--once",
+            "--duration",
+            "60",
+            "--tls-ca",
+            str(tmp_path / "ca.pem"),
+            "--user",
+            "monitor",
+            "--password-file",
+            str(tmp_path / "monitor-password"),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
-        watched = subprocess.run(
-            [
-                *base,
-                "monitor",
-                "--connect",
-                f"tls/localhost:{port}",
-                "--once",
-                "--duration",
-                "60",
-                "--tls-ca",
-                str(tmp_path / "ca.pem"),
-                "--user",
-                "monitor",
-                "--password-file",
-                str(tmp_path / "monitor-password"),
-            ],
-            capture_output=True,
-            text=True,
-            timeout=120,
-            check=False,
-        )
-        intruder = open_session(
-            ZenohEndpoints.join(f"tls/localhost:{port}", _as(security, "monitor", "monitor-secret"))
-        )
-        intruder.put(params_key("triplex_pitch_sas"), b'{"name": "SAS_Q_GAIN1", "value": 0.0}')
+        monitor_keys = _as(security, "monitor", "monitor-secret")
+        intruder = _join_when_up(ZenohEndpoints.join(f"tls/localhost:{port}", monitor_keys), bench)
+        write = b'{"name": "SAS_Q_GAIN1", "value": 0.0}'
+        intruder.put(params_key("triplex_pitch_sas"), write)  # refused, logged as it comes
+        publisher = intruder.declare_publisher(params_key("triplex_pitch_sas"))
+        publisher.put(write)  # refused by the decision zenoh cached at the declaration
+        publisher.undeclare()
         close_session(intruder)
+        watched_out, watched_err = watcher.communicate(timeout=120)
         out, err = bench.communicate(timeout=300)
     finally:
-        if bench.poll() is None:
-            bench.kill()
+        for process in (bench, watcher):
+            if process.poll() is None:
+                process.kill()
     assert bench.returncode in (0, 1), err[-3000:]
-    summary = json.loads(out)
+    summary = json.loads(out)  # zenoh's own log went to the run folder, not into the JSON
     assert summary["sim_time_s"] == pytest.approx(8.0)
+    refused = f"Put (ingress) on {params_key('triplex_pitch_sas')}"
+    zenoh_summary = summary["zenoh"]
+    # the intruder's put, and its publisher's (refused by a decision zenoh cached when the key
+    # was declared) when the client sent it: nothing else was refused
+    assert list(zenoh_summary["denied_by"]) == [refused]
+    assert 1 <= zenoh_summary["denied"] <= 2
+    assert f"x {refused}" in err  # and said
+    assert params_key("triplex_pitch_sas") in zenoh_summary["write_denied_keys"]
+    assert "unauthorized" in (tmp_path / "run" / "zenoh.log").read_text()
     assert not [
         c for c in summary["criteria"] if not c["passed"] and c["name"] not in TIMING_CRITERIA
     ]
-    assert watched.returncode == 0, watched.stderr[-2000:]
-    assert "triplex_pitch_sas" in watched.stdout
+    assert watcher.returncode == 0, watched_err[-2000:]
+    assert "triplex_pitch_sas" in watched_out
