@@ -80,9 +80,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--fault-replay",
         action="store_true",
-        help="lockstep with faults: first fly the run without its faults (same seed) and "
-        "measure each transient against that, so a failure is not blamed for a manoeuvre "
-        "(by default: from the last state before each event only)",
+        help="a run with faults: measure each transient against the same run flown without "
+        "its faults (same seed), so a failure is not blamed for a manoeuvre; lockstep flies "
+        "that first, real time beside the run in a helper process on the other core (by "
+        "default: from the last state before each event only)",
     )
     parser.add_argument(
         "--max-load",

@@ -8,7 +8,10 @@ compares each with its limit.
 Measured that way, a failure during a pilot input is blamed for the input's own motion. With
 a :class:`ReferenceTrack` (the same run flown without its faults: in lockstep, the same seed
 replayed) the meter also takes, cycle by cycle over the window, the peak absolute difference
-between the run and the reference (``vs_reference_*``): the motion the failure caused. The
+between the run and the reference (``vs_reference_*``): the motion the failure caused. In
+real time the reference is flown beside the run by a helper process
+(``bench.runner.reference_process``), so a window is compared when it closes, once the
+reference's states for it have come. The
 record says which reference its limits were judged on (``reference``): ``no_fault_replay``
 when there was a track, else ``pre_event_state``; the ``peak_delta_*`` figures keep their
 meaning (change from the state before the event) either way.
@@ -19,6 +22,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Protocol
 
 from bench.fcc.config import TransientLimits
 from bench.fcc.events import EventKind, FccEvent
@@ -56,10 +60,24 @@ def reference_values(state: AircraftState) -> ReferenceValues:
     )
 
 
+class TransientReference(Protocol):
+    """The reference run's plant states, whole from the start (:class:`ReferenceTrack`) or
+    arriving as a helper process flies it (``bench.runner.reference_process``)."""
+
+    def at(self, t_s: float) -> ReferenceValues | None:
+        """The reference's state at ``t_s`` (a plant step), ``None`` where it has none."""
+
+    def ready_until(self, t_s: float) -> bool:
+        """Whether every state up to ``t_s`` is in (or will never come); never blocks."""
+
+    def wait_until(self, t_s: float) -> None:
+        """Wait a bounded time for the states up to ``t_s`` (the run's end)."""
+
+
 @dataclass(frozen=True, slots=True)
 class ReferenceTrack:
     """The plant states of the reference run, one per plant step from step ``first_step``
-    (the state at ``t = step * dt_s``)."""
+    (the state at ``t = step * dt_s``), all of them."""
 
     dt_s: float
     first_step: int
@@ -69,6 +87,13 @@ class ReferenceTrack:
         """The reference's state at ``t_s`` (a plant step), ``None`` outside the track."""
         index = round(t_s / self.dt_s) - self.first_step
         return self.values[index] if 0 <= index < len(self.values) else None
+
+    def ready_until(self, t_s: float) -> bool:
+        """Always: the track is whole."""
+        return True
+
+    def wait_until(self, t_s: float) -> None:
+        """Nothing to wait for."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -135,13 +160,16 @@ class _Window:
     """One open measurement window."""
 
     def __init__(
-        self, event: FccEvent, baseline: AircraftState, reference: ReferenceTrack | None
+        self, event: FccEvent, baseline: AircraftState, reference: TransientReference | None
     ) -> None:
         self.event = event
         self.baseline = baseline
         self.reference = reference
         self.surface = self.q = self.p = self.r = self.nz = 0.0
-        self.versus = [0.0] * 5  # surface, q, p, r, nz against the reference
+        self.last_t_s = event.t_s
+        self.run: list[tuple[float, ReferenceValues]] = []
+        """The run's states over the window, compared with the reference's when it closes
+        (a reference flown beside the run may not have reached them yet)."""
 
     def observe(self, state: AircraftState) -> None:
         base = self.baseline
@@ -155,20 +183,31 @@ class _Window:
         self.p = max(self.p, abs(state.p - base.p))
         self.r = max(self.r, abs(state.r - base.r))
         self.nz = max(self.nz, abs(state.nz_g - base.nz_g))
+        self.last_t_s = state.t_s
         if self.reference is not None:
-            ref = self.reference.at(state.t_s)
-            if ref is not None:
-                run = reference_values(state)
-                versus = self.versus
-                versus[0] = max(versus[0], *(abs(run[i] - ref[i]) for i in range(3)))
-                for slot, i in ((1, 3), (2, 4), (3, 5), (4, 6)):
-                    versus[slot] = max(versus[slot], abs(run[i] - ref[i]))
+            self.run.append((state.t_s, reference_values(state)))
+
+    def _versus(self) -> list[float] | None:
+        """Peak differences from the reference (surface, q, p, r, nz), ``None`` when the
+        reference has none of the window's states."""
+        if self.reference is None:
+            return None
+        versus = [0.0] * 5
+        compared = False
+        for t_s, run in self.run:
+            ref = self.reference.at(t_s)
+            if ref is None:
+                continue
+            compared = True
+            versus[0] = max(versus[0], *(abs(run[i] - ref[i]) for i in range(3)))
+            for slot, i in ((1, 3), (2, 4), (3, 5), (4, 6)):
+                versus[slot] = max(versus[slot], abs(run[i] - ref[i]))
+        return versus if compared else None
 
     def record(self, limits: TransientLimits, complete: bool) -> TransientRecord:
+        found = self._versus()
         surface, q, p, r, nz = (
-            (self.surface, self.q, self.p, self.r, self.nz)
-            if self.reference is None
-            else tuple(self.versus)
+            (self.surface, self.q, self.p, self.r, self.nz) if found is None else tuple(found)
         )
         within = (
             surface <= limits.surface_rad
@@ -178,13 +217,13 @@ class _Window:
             and nz <= limits.nz_g
         )
         versus = None
-        if self.reference is not None:
+        if found is not None:
             versus = VersusReference(
-                surface_deg=math.degrees(self.versus[0]),
-                q_dps=math.degrees(self.versus[1]),
-                p_dps=math.degrees(self.versus[2]),
-                r_dps=math.degrees(self.versus[3]),
-                nz_g=self.versus[4],
+                surface_deg=math.degrees(found[0]),
+                q_dps=math.degrees(found[1]),
+                p_dps=math.degrees(found[2]),
+                r_dps=math.degrees(found[3]),
+                nz_g=found[4],
             )
         return TransientRecord(
             t_s=self.event.t_s,
@@ -207,20 +246,24 @@ class TransientMeter:
 
     ``records`` collects one ``TransientRecord`` per measured event, in event order, as each
     window closes; ``finish`` closes the windows still open at the end of a run. With a
-    ``reference`` track each window is also measured against it (see the module docstring).
+    ``reference`` each window is also measured against it (see the module docstring); a
+    window whose reference states have not arrived when it closes is recorded once they have
+    (its record then comes with a later state), at the latest at ``finish``.
     """
 
     def __init__(
         self,
         limits: TransientLimits,
         kinds: frozenset[EventKind] = MEASURED_KINDS,
-        reference: ReferenceTrack | None = None,
+        reference: TransientReference | None = None,
     ) -> None:
         self.limits = limits
         self.kinds = kinds
         self.reference = reference
         self.records: list[TransientRecord] = []
         self._open: list[_Window] = []
+        self._closing: list[_Window] = []
+        """Windows past their end, waiting, in event order, for the reference's states."""
         self._last: AircraftState | None = None
 
     def on_event(self, event: FccEvent) -> None:
@@ -230,28 +273,45 @@ class TransientMeter:
 
     @property
     def watching(self) -> bool:
-        """Whether a window is open, so every state must be observed; otherwise only the
-        states that may be an event's baseline (those of the cycles that can raise one)."""
-        return bool(self._open)
+        """Whether a window is open or waiting to close, so every state must be observed;
+        otherwise only the states that may be an event's baseline (those of the cycles that
+        can raise one)."""
+        return bool(self._open) or bool(self._closing)
 
     def observe(self, state: AircraftState) -> list[TransientRecord]:
         """Account one plant state; returns the records whose window closed with it."""
         self._last = state
-        closed: list[TransientRecord] = []
         still_open: list[_Window] = []
         for window in self._open:
             window.observe(state)
             if state.t_s - window.event.t_s >= self.limits.window_s - 1e-12:
-                closed.append(window.record(self.limits, complete=True))
+                self._closing.append(window)
             else:
                 still_open.append(window)
         self._open = still_open
+        return self._close_ready() if self._closing else []
+
+    def _close_ready(self) -> list[TransientRecord]:
+        """Record the waiting windows whose reference states are in, oldest first."""
+        closed: list[TransientRecord] = []
+        while self._closing:
+            window = self._closing[0]
+            if self.reference is not None and not self.reference.ready_until(window.last_t_s):
+                break
+            closed.append(window.record(self.limits, complete=True))
+            self._closing.pop(0)
         self.records.extend(closed)
         return closed
 
     def finish(self) -> list[TransientRecord]:
-        """Close every open window (marked incomplete) and return their records."""
-        closed = [window.record(self.limits, complete=False) for window in self._open]
+        """Close every window (those still open marked incomplete), waiting a bounded time
+        for the reference's states, and return their records."""
+        if self.reference is not None and (self._closing or self._open):
+            last = max(w.last_t_s for w in (*self._closing, *self._open))
+            self.reference.wait_until(last)
+        closed = [window.record(self.limits, complete=True) for window in self._closing]
+        closed += [window.record(self.limits, complete=False) for window in self._open]
+        self._closing = []
         self._open = []
         self.records.extend(closed)
         return closed

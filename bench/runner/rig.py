@@ -34,7 +34,7 @@ from bench.clock import Clock
 from bench.fcc.events import FccEvent
 from bench.fcc.lane import LaneOutput
 from bench.fcc.redundancy import RedundancyManager, SasState
-from bench.fcc.transients import ReferenceTrack, TransientMeter, TransientRecord
+from bench.fcc.transients import TransientMeter, TransientRecord, TransientReference
 from bench.lanes.factory import LaneSetContext, build_lane_set
 from bench.lanes.inline_lane import InlineFccLane
 from bench.lanes.lane_sets import LaneSet
@@ -72,7 +72,7 @@ class BenchRig:
         *,
         frame_sink: FrameSink | None = None,
         lane_log_dir: Path | None = None,
-        transient_reference: ReferenceTrack | None = None,
+        transient_reference: TransientReference | None = None,
     ) -> None:
         self.description = description
         self.scenario = scenario = description.scenario

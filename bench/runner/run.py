@@ -32,7 +32,7 @@ import numpy as np
 
 from bench.clock import Clock, SimClock, WallClock
 from bench.fcc.events import FccEvent
-from bench.fcc.transients import ReferenceTrack
+from bench.fcc.transients import ReferenceTrack, TransientReference
 from bench.recording import PercentileStats, RunFolder, RunRecorder, histogram
 from bench.recording.mcap_process import RecordingProcess
 from bench.run_description import RunDescription, describe
@@ -44,6 +44,7 @@ from bench.runner.mcap_recording import start_recording
 from bench.runner.mcap_ticks import record_tick
 from bench.runner.process_age import process_age_s
 from bench.runner.progress import ProgressLine
+from bench.runner.reference_process import ReferenceProcess
 from bench.runner.rig import BenchRig
 from bench.runner.shadow_process import ShadowProcess
 from bench.runner.signals import RowSnapshot, SignalRow
@@ -86,10 +87,10 @@ class RunOptions:
     max_load: float | None = None
     on_overload: OverloadAction | None = None
     fault_replay: bool = False
-    """A lockstep run with faults first flies itself once without them (same seed) and
-    measures its transients against that (``bench.runner.reference_replay``; ``hilbench run
-    --fault-replay``, every campaign run); off, or in real time, they are measured from the
-    pre-event state."""
+    """A run with faults measures its transients against itself flown without them (same
+    seed): a lockstep run flies that first (``bench.runner.reference_replay``; every campaign
+    run), a real-time one has it flown beside it (``bench.runner.reference_process``);
+    ``hilbench run --fault-replay``. Off, they are measured from the pre-event state."""
     transient_reference: ReferenceTrack | None = None
     """That no-fault replay when the caller has it already (a campaign's worker keeps it for
     the runs that share it)."""
@@ -143,6 +144,8 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
         if access_control_enabled(scenario.zenoh.security):
             denial_log = stack.enter_context(DenialLog(folder.path / "zenoh.log"))
         reference, replay_stopped = _transient_reference(description, duration_s, options, stop)
+        if isinstance(reference, ReferenceProcess):
+            stack.callback(reference.close)
         recording = start_recording(
             description, folder.path, mcap=options.mcap, foxglove_port=options.foxglove_port
         )
@@ -250,6 +253,8 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
             summary["startup_s"] = startup_s
             if shadow is not None and shadow.failure is not None:
                 summary["comparison_error"] = shadow.failure
+            if isinstance(reference, ReferenceProcess) and reference.failure is not None:
+                summary["transient_reference_error"] = reference.failure
             if loop.probe is not None and loop.probe.check is not None:
                 capacity = loop.probe.check
             if capacity is not None:
@@ -299,14 +304,16 @@ def _zenoh_denials(log: DenialLog) -> dict[str, Any]:
 
 def _transient_reference(
     description: RunDescription, duration_s: float, options: RunOptions, stop: StopRequest
-) -> tuple[ReferenceTrack | None, bool]:
-    """The run's no-fault replay, when it measures its transients against one, and whether a
-    stop request ended the replay (the run then does not start)."""
+) -> tuple[TransientReference | None, bool]:
+    """The run's no-fault reference, when it measures its transients against one, and
+    whether a stop request ended the replay (the run then does not start). A lockstep run
+    flies it first; a real-time one has it flown beside it (``ReferenceProcess``)."""
     if options.transient_reference is not None:
         return options.transient_reference, False
-    wanted = options.fault_replay and description.scenario.faults
-    if not wanted or description.mode is not RunMode.LOCKSTEP:
+    if not (options.fault_replay and description.scenario.faults):
         return None, False
+    if description.mode is RunMode.REALTIME:
+        return ReferenceProcess(description.scenario, description.seed, duration_s), False
     from bench.runner.reference_replay import replay_without_faults
 
     try:

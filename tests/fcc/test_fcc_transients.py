@@ -8,7 +8,7 @@ import pytest
 
 from bench.fcc.config import TransientLimits
 from bench.fcc.events import EventKind, FccEvent
-from bench.fcc.transients import ReferenceTrack, TransientMeter, reference_values
+from bench.fcc.transients import ReferenceTrack, ReferenceValues, TransientMeter, reference_values
 from plant.state import AircraftState, Surfaces
 
 
@@ -94,3 +94,73 @@ def test_without_a_reference_the_record_says_it_used_the_pre_event_state() -> No
     assert fields["reference"] == "pre_event_state"
     assert fields["vs_reference_q_dps"] is None
     assert not record.within_limits  # 3 deg/s from the pre-event state, limit 2
+
+
+class _ArrivingReference:
+    """A reference whose states come in when the test says (as a helper process's do)."""
+
+    def __init__(self, track: ReferenceTrack) -> None:
+        self.track = track
+        self.arrived_until = -1.0
+        self.waited_for: list[float] = []
+
+    def at(self, t_s: float) -> ReferenceValues | None:
+        return self.track.at(t_s) if t_s <= self.arrived_until else None
+
+    def ready_until(self, t_s: float) -> bool:
+        return t_s <= self.arrived_until
+
+    def wait_until(self, t_s: float) -> None:
+        self.waited_for.append(t_s)
+        self.arrived_until = max(self.arrived_until, t_s)
+
+
+def _q_track(q_deg: list[float], dt: float) -> ReferenceTrack:
+    values = [reference_values(state(k * dt, math.radians(q))) for k, q in enumerate(q_deg)]
+    return ReferenceTrack(dt_s=dt, first_step=0, values=values)
+
+
+def test_a_window_waits_for_a_late_reference_and_measures_the_same() -> None:
+    """The window's time is up before the reference's states for it have come: the record
+    comes with a later state, once they have, with the figures a whole track gives."""
+    dt = 0.5
+    reference = _ArrivingReference(_q_track([1.0, 2.0, -0.5, 0.5, 0.0, 0.0], dt))
+    run_q_deg = [1.0, 2.5, -0.5, 1.0, 0.0, 0.0]
+    meter = TransientMeter(LIMITS, reference=reference)
+    meter.observe(state(0.0, math.radians(run_q_deg[0])))
+    meter.on_event(FccEvent(0.0, EventKind.LANE_FAILED, "B"))
+    for k in (1, 2, 3):
+        assert meter.observe(state(k * dt, math.radians(run_q_deg[k]))) == []
+    assert meter.watching  # still observing: the window waits to be compared
+    reference.arrived_until = 1.5
+    (record,) = meter.observe(state(4 * dt, 0.0))
+    assert record.versus_reference is not None
+    assert record.versus_reference.q_dps == pytest.approx(0.5)  # as with the whole track
+    assert record.peak_delta_q_dps == pytest.approx(1.5)  # the window's own states only
+    assert not meter.watching
+
+
+def test_at_the_end_the_meter_waits_for_the_reference() -> None:
+    reference = _ArrivingReference(_q_track([0.0, 0.0, 1.0], 0.5))
+    meter = TransientMeter(LIMITS, reference=reference)
+    meter.observe(state(0.0))
+    meter.on_event(FccEvent(0.0, EventKind.LANE_FAILED, "A"))
+    meter.observe(state(0.5, q=math.radians(3.0)))
+    (record,) = meter.finish()
+    assert reference.waited_for == [0.5]
+    assert not record.complete
+    assert record.versus_reference is not None
+    assert record.versus_reference.q_dps == pytest.approx(3.0)
+
+
+def test_a_reference_with_none_of_the_windows_states_leaves_the_pre_event_figures() -> None:
+    """A reference process that failed before the window: judged on the pre-event state."""
+    reference = _ArrivingReference(_q_track([0.0], 0.5))
+    meter = TransientMeter(LIMITS, reference=reference)
+    meter.observe(state(0.0))
+    meter.on_event(FccEvent(0.0, EventKind.LANE_FAILED, "A"))
+    reference.arrived_until = 10.0  # "ready": nothing more will come
+    reference.track = _q_track([], 0.5)
+    (record,) = meter.observe(state(1.0, q=math.radians(3.0)))
+    assert record.reference == "pre_event_state"
+    assert not record.within_limits
