@@ -22,7 +22,7 @@ from links.can.idmap import load_id_map
 from links.can.integrity import LaneReceiver
 from links.mavlink.dialect import new_mavlink
 from links.mavlink.framing import PacketParser
-from links.mavlink.hil_messages import hil_sensor
+from links.mavlink.hil_messages import ACCEL, GYRO, AirData, hil_sensor
 
 
 class _Sink:
@@ -83,12 +83,13 @@ def measure(profile: BenchProfile) -> list[BenchRow]:
 
     n_frames = len(frames)
     mav = new_mavlink(_Sink(), 1, 1)
-    packets = [hil_sensor(s, 0, i).pack(mav) for i, s in enumerate(samples)]
+    still = AirData((0.0, 0.0, 0.0), 0.0, 0.0, 0.0, 0.0)  # accelerometer and gyro only, as bare
+    packets = [hil_sensor(0, i, s, still, ACCEL | GYRO).pack(mav) for i, s in enumerate(samples)]
     stream = b"".join(packets)
 
     def bench_pack() -> None:
         for index, sample in enumerate(samples):
-            hil_sensor(sample, 0, index).pack(mav)
+            hil_sensor(0, index, sample, still, ACCEL | GYRO).pack(mav)
 
     def bare_pack() -> None:
         bare = mavlink2.MAVLink(_Sink(), srcSystem=1, srcComponent=1)

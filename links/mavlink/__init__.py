@@ -10,7 +10,8 @@ from links.mavlink.commands import (
     VehicleRequest,
 )
 from links.mavlink.hil import ActuatorReply, HilConfig, HilEndpoint, LockstepTimeout
-from links.mavlink.hil_messages import ActuatorChannel, ActuatorChannelMap, GeoOrigin
+from links.mavlink.hil_environment import GeoOrigin
+from links.mavlink.hil_outputs import ActuatorChannel, ActuatorChannelMap
 from links.mavlink.link import LinkIdentity
 from links.mavlink.parameters import ParameterChange, ParameterSpec, ParameterTable
 from links.mavlink.signing import SigningConfig, load_signing_key

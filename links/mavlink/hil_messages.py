@@ -1,9 +1,13 @@
-"""PX4 simulator-interface messages: HIL_SENSOR / HIL_STATE_QUATERNION / HIL_GPS out, and the
-channel map that turns HIL_ACTUATOR_CONTROLS into surface positions.
+"""PX4 simulator-interface messages the bench sends: HIL_SENSOR, HIL_GPS, HIL_STATE_QUATERNION.
 
-HIL_SENSOR carries one AHRS lane each (``id`` = lane index), specific force in m/s^2 and body
-rates in rad/s in FRD body axes; only accelerometer and gyro are filled, so ``fields_updated``
-is exactly :data:`HIL_SENSOR_ACCEL_GYRO` (0x3F).
+HIL_SENSOR carries one AHRS lane each, with a fixed ``id`` per lane (lane A 0, B 1, C 2):
+PX4's ``SimulatorMavlink`` keeps an accelerometer and gyro per id below 3 and a magnetometer
+and barometer per id below 2, and drops the whole message when an id is out of range for a
+sensor it carries. ``fields_updated`` holds exactly PX4's ``SensorSource`` bits of what the
+message carries (:data:`ACCEL`, :data:`GYRO`, :data:`MAG`, :data:`BARO`, :data:`DIFF_PRESS`):
+accelerometer and gyro from the lane's sample (m/s^2, rad/s, FRD body axes), magnetometer
+(gauss, body axes) and barometer (absolute pressure hPa, pressure altitude m, temperature degC)
+on ids 0 and 1, differential pressure (hPa) on id 0 only (PX4 publishes one airspeed sensor).
 """
 
 from __future__ import annotations
@@ -11,124 +15,111 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from links.errors import LinkConfigurationError
 from links.mavlink.dialect import MavMessage, mavlink2
-from plant.kinematics import quaternion_from_euler, rotate_body_to_earth
-from plant.state import GRAVITY_M_S2, AhrsSample, AircraftState, Surfaces
+from links.mavlink.hil_environment import Position, field_in_body_axes, isa
+from plant.kinematics import quaternion_from_euler
+from plant.state import GRAVITY_M_S2, AhrsSample, AircraftState
 
-HIL_SENSOR_ACCEL_GYRO = (
-    mavlink2.HIL_SENSOR_UPDATED_XACC
-    | mavlink2.HIL_SENSOR_UPDATED_YACC
-    | mavlink2.HIL_SENSOR_UPDATED_ZACC
-    | mavlink2.HIL_SENSOR_UPDATED_XGYRO
-    | mavlink2.HIL_SENSOR_UPDATED_YGYRO
-    | mavlink2.HIL_SENSOR_UPDATED_ZGYRO
-)
-"""``fields_updated`` of every HIL_SENSOR the bench sends."""
-
-HIL_CONTROL_CHANNELS = 16
-
-
-@dataclass(frozen=True, slots=True)
-class ActuatorChannel:
-    """One surface's HIL_ACTUATOR_CONTROLS channel (0..15), radians per unit and sign (±1)."""
-
-    channel: int
-    rad_per_unit: float
-    sign: float = 1.0
-
-    def __post_init__(self) -> None:
-        if not 0 <= self.channel < HIL_CONTROL_CHANNELS:
-            raise LinkConfigurationError(f"HIL channel {self.channel} not in 0..15")
-        if not (math.isfinite(self.rad_per_unit) and self.rad_per_unit > 0):
-            raise LinkConfigurationError(f"HIL channel scale {self.rad_per_unit} must be > 0")
-        if self.sign not in (1.0, -1.0):
-            raise LinkConfigurationError(f"HIL channel sign {self.sign} must be +1 or -1")
+ACCEL = 0b111
+GYRO = 0b111000
+MAG = 0b111000000
+BARO = 0b1101000000000
+DIFF_PRESS = 0b10000000000
+"""PX4's ``SensorSource`` bits (``SimulatorMavlink.hpp``); BARO: pressure, altitude, temperature."""
+IMU_IDS = 3
+"""PX4's ``ACCEL_COUNT_MAX`` and ``GYRO_COUNT_MAX``."""
+MAG_BARO_IDS = 2
+"""PX4's ``MAG_COUNT_MAX`` and ``BARO_COUNT_MAX``."""
+KELVIN_OFFSET = 273.15
 
 
 @dataclass(frozen=True, slots=True)
-class ActuatorChannelMap:
-    """Surfaces from normalised controls: ``surface = sign * rad_per_unit * controls[channel]``.
+class HilSensors:
+    """Which of PX4's sensors beyond accelerometer and gyro the bench simulates."""
 
-    The default is PX4's fixed-wing output order (0 aileron, 1 elevator, 2 rudder), ±20° for
-    aileron and elevator and ±30° for rudder at full scale.
-    """
-
-    xi: ActuatorChannel = ActuatorChannel(0, math.radians(20.0))
-    eta: ActuatorChannel = ActuatorChannel(1, math.radians(20.0))
-    zeta: ActuatorChannel = ActuatorChannel(2, math.radians(30.0))
-
-    def __post_init__(self) -> None:
-        channels = [self.xi.channel, self.eta.channel, self.zeta.channel]
-        if len(set(channels)) != len(channels):
-            raise LinkConfigurationError(f"HIL channel map uses a channel twice: {channels}")
-
-    def check(self, controls: list[float]) -> str | None:
-        """None if every mapped control is finite and in -1..1, else the rejection reason."""
-        for mapped in (self.xi, self.eta, self.zeta):
-            value = controls[mapped.channel]
-            if not math.isfinite(value):
-                return "non_finite"
-            if not -1.0 <= value <= 1.0:
-                return "out_of_range"
-        return None
-
-    def surfaces(self, controls: list[float]) -> Surfaces:
-        """Surface positions (rad) for controls that passed :meth:`check`."""
-
-        def angle(mapped: ActuatorChannel) -> float:
-            return mapped.sign * mapped.rad_per_unit * controls[mapped.channel]
-
-        return Surfaces(eta_rad=angle(self.eta), xi_rad=angle(self.xi), zeta_rad=angle(self.zeta))
+    mag: bool = True
+    baro: bool = True
+    airspeed: bool = True
 
 
 @dataclass(frozen=True, slots=True)
-class GeoOrigin:
-    """Where the simulated aircraft is: latitude and longitude (deg), altitude AMSL (m)."""
+class AirData:
+    """One step's truth for the magnetometer, barometer and airspeed sensor."""
 
-    lat_deg: float = 47.397742
-    lon_deg: float = 8.545594
-    alt_m: float = 488.0
+    mag_body_gauss: tuple[float, float, float]
+    pressure_hpa: float
+    pressure_altitude_m: float
+    temperature_c: float
+    diff_pressure_hpa: float
+
+
+def air_data(
+    state: AircraftState,
+    position: Position,
+    true_airspeed_m_s: float,
+    field_ned_gauss: tuple[float, float, float],
+) -> AirData:
+    """The magnetometer's field at the truth attitude, the standard atmosphere at the truth
+    altitude, and the dynamic pressure of the true airspeed there."""
+    atmosphere = isa(position.alt_m)
+    dynamic_pa = 0.5 * atmosphere.density_kg_m3 * true_airspeed_m_s**2
+    return AirData(
+        mag_body_gauss=field_in_body_axes(field_ned_gauss, state.phi, state.theta, state.psi),
+        pressure_hpa=atmosphere.pressure_pa / 100.0,
+        pressure_altitude_m=position.alt_m,
+        temperature_c=atmosphere.temperature_k - KELVIN_OFFSET,
+        diff_pressure_hpa=dynamic_pa / 100.0,
+    )
+
+
+def sensor_fields(sensor_id: int, sensors: HilSensors) -> int:
+    """``fields_updated`` of a lane's HIL_SENSOR on ``sensor_id`` (see the module docstring)."""
+    fields = ACCEL | GYRO if sensor_id < IMU_IDS else 0
+    if sensor_id < MAG_BARO_IDS:
+        fields |= (MAG if sensors.mag else 0) | (BARO if sensors.baro else 0)
+    if sensor_id == 0 and sensors.airspeed:
+        fields |= DIFF_PRESS
+    return fields
+
+
+def hil_sensor(
+    sensor_id: int, time_usec: int, sample: AhrsSample | None, air: AirData, fields: int
+) -> MavMessage:
+    """HIL_SENSOR of one lane; ``sample`` None (a silent lane) sends nothing but the time
+    (``fields`` must then be 0: id 0 still steps PX4's clock)."""
+    accel_gyro = (
+        (0.0,) * 6
+        if sample is None
+        else (sample.ax, sample.ay, sample.az, sample.p, sample.q, sample.r)
+    )
+    mag = air.mag_body_gauss if fields & MAG else (0.0, 0.0, 0.0)
+    baro = fields & BARO == BARO
+    return mavlink2.MAVLink_hil_sensor_message(
+        time_usec,
+        *accel_gyro,
+        *mag,
+        air.pressure_hpa if baro else 0.0,
+        air.diff_pressure_hpa if fields & DIFF_PRESS else 0.0,
+        air.pressure_altitude_m if baro else 0.0,
+        air.temperature_c if baro else 0.0,
+        fields,
+        sensor_id,
+    )
 
 
 def _clamp(value: float, low: int, high: int) -> int:
     return max(low, min(high, round(value))) if math.isfinite(value) else 0
 
 
-def hil_sensor(sample: AhrsSample, lane_index: int, time_usec: int) -> MavMessage:
-    """HIL_SENSOR for one lane."""
-    return mavlink2.MAVLink_hil_sensor_message(
-        time_usec,
-        sample.ax,
-        sample.ay,
-        sample.az,
-        sample.p,
-        sample.q,
-        sample.r,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        HIL_SENSOR_ACCEL_GYRO,
-        lane_index,
-    )
-
-
-def _ned_velocity(state: AircraftState, airspeed_m_s: float) -> tuple[float, float, float]:
-    """NED velocity (m/s) from body velocity (V + u, v, w): ``airspeed_m_s`` is the trim speed."""
-    attitude = quaternion_from_euler(state.phi, state.theta, state.psi)
-    return rotate_body_to_earth(attitude, (airspeed_m_s + state.u, state.v, state.w))
-
-
 def hil_state_quaternion(
-    state: AircraftState, time_usec: int, trim_airspeed_m_s: float, origin: GeoOrigin
+    state: AircraftState,
+    time_usec: int,
+    position: Position,
+    velocity_ned: tuple[float, float, float],
+    true_airspeed_m_s: float,
 ) -> MavMessage:
-    """HIL_STATE_QUATERNION: truth attitude, rates, NED velocity (cm/s), accel (mG)."""
-    vn, ve, vd = _ned_velocity(state, trim_airspeed_m_s)
-    true_airspeed = math.sqrt((trim_airspeed_m_s + state.u) ** 2 + state.v**2 + state.w**2)
+    """HIL_STATE_QUATERNION: truth attitude, rates, position, NED velocity (cm/s), accel (mG)."""
+    vn, ve, vd = velocity_ned
     mg = 1000.0 / GRAVITY_M_S2
     return mavlink2.MAVLink_hil_state_quaternion_message(
         time_usec,
@@ -136,14 +127,14 @@ def hil_state_quaternion(
         state.p,
         state.q,
         state.r,
-        round(origin.lat_deg * 1e7),
-        round(origin.lon_deg * 1e7),
-        round(origin.alt_m * 1000),
+        round(position.lat_deg * 1e7),
+        round(position.lon_deg * 1e7),
+        round(position.alt_m * 1000),
         _clamp(vn * 100, -32768, 32767),
         _clamp(ve * 100, -32768, 32767),
         _clamp(vd * 100, -32768, 32767),
-        _clamp(true_airspeed * 100, 0, 65535),
-        _clamp(true_airspeed * 100, 0, 65535),
+        _clamp(true_airspeed_m_s * 100, 0, 65535),
+        _clamp(true_airspeed_m_s * 100, 0, 65535),
         _clamp(state.ax * mg, -32768, 32767),
         _clamp(state.ay * mg, -32768, 32767),
         _clamp(state.az * mg, -32768, 32767),
@@ -151,18 +142,23 @@ def hil_state_quaternion(
 
 
 def hil_gps(
-    state: AircraftState, time_usec: int, trim_airspeed_m_s: float, origin: GeoOrigin
+    time_utc_usec: int, position: Position, velocity_ned: tuple[float, float, float]
 ) -> MavMessage:
-    """HIL_GPS: 3D fix at the origin with the aircraft's NED velocity."""
-    vn, ve, vd = _ned_velocity(state, trim_airspeed_m_s)
+    """HIL_GPS: a 3D fix at the integrated position with the NED velocity.
+
+    ``time_usec`` is UTC (microseconds since the Unix epoch): PX4 copies it into
+    ``sensor_gps.time_utc_usec`` (``handle_message_hil_gps``), and Gazebo Classic's GPS
+    plugin sends its start's wall-clock time plus the simulated time there.
+    """
+    vn, ve, vd = velocity_ned
     ground_speed = math.hypot(vn, ve)
     cog = math.degrees(math.atan2(ve, vn)) % 360.0
     return mavlink2.MAVLink_hil_gps_message(
-        time_usec,
+        time_utc_usec,
         3,
-        round(origin.lat_deg * 1e7),
-        round(origin.lon_deg * 1e7),
-        round(origin.alt_m * 1000),
+        round(position.lat_deg * 1e7),
+        round(position.lon_deg * 1e7),
+        round(position.alt_m * 1000),
         100,
         100,
         _clamp(ground_speed * 100, 0, 65534),

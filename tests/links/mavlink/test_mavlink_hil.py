@@ -1,11 +1,21 @@
-"""An autopilot process on the HIL endpoint: three-lane HIL_SENSOR, lockstep replies, timeouts."""
+"""The HIL endpoint's exchange with an autopilot process: three-lane HIL_SENSOR, lockstep
+replies, rejections, timeouts, the position and air data it sends.
+
+The autopilot script here stands in for the reply side of the exchange only: it answers each
+step from the first one, stamped with the step's time, never armed (``mode`` 0), on test
+channels, so that the endpoint's matching and rejection rules can be exercised step by step.
+How a PX4 starts up, arms and lays out its outputs is the PX4-like peer's part
+(``tests/lanes/px4_like_autopilot.py``, ``tests/lanes/test_px4_hil.py``)."""
 
 from __future__ import annotations
 
 import json
 import math
+import socket
 import time
 from collections.abc import Callable
+from dataclasses import replace
+from typing import Any
 
 import pytest
 from mavlink_support import ClientProcess, aircraft_state, lane_sample
@@ -15,10 +25,13 @@ from links.mavlink import (
     ActuatorChannel,
     ActuatorChannelMap,
     ActuatorReply,
+    GeoOrigin,
     HilConfig,
     HilEndpoint,
     LockstepTimeout,
 )
+from links.mavlink.dialect import mavlink2
+from links.mavlink.hil_environment import EARTH_RADIUS_M
 
 LOCKSTEP_STEPS = 10
 REALTIME_STEPS = 5
@@ -84,9 +97,9 @@ def expected_controls(step: int) -> list[float]:
 
 def test_autopilot_process_lockstep_and_realtime(client: Callable[..., ClientProcess]) -> None:
     channel_map = ActuatorChannelMap(
-        xi=ActuatorChannel(0, 0.3),
-        eta=ActuatorChannel(1, 0.4, sign=-1.0),
-        zeta=ActuatorChannel(2, 0.5),
+        xi=(ActuatorChannel(0, 0.3),),
+        eta=(ActuatorChannel(1, 0.4, sign=-1.0),),
+        zeta=(ActuatorChannel(2, 0.5),),
     )
     config = HilConfig(
         port=0,
@@ -146,14 +159,15 @@ def test_autopilot_process_lockstep_and_realtime(client: Callable[..., ClientPro
     assert counters.replies == total - 1
     assert endpoint.latest is not None and endpoint.latest.time_usec == last_usec
 
-    # HIL_SENSOR: one per lane, ids 0..2, accel+gyro fields, SI units as sent.
+    # HIL_SENSOR: one per lane, ids 0..2, PX4's SensorSource bits (mag and baro on ids 0 and
+    # 1, differential pressure on id 0), SI units as sent.
     assert len(record["sensors"]) == total
     for step, sensors in enumerate(record["sensors"]):
         assert [s[1] for s in sensors] == [0, 1, 2]
         for lane, (t_usec, _, fields, gx, gy, gz, ax, ay, az) in enumerate(sensors):
             sample = lane_sample(lane)
             assert t_usec == round(step * DT_S * 1e6)
-            assert fields == 0x3F
+            assert fields == (0x1FFF, 0x1BFF, 0x3F)[lane]
             got = [gx, gy, gz, ax, ay, az]
             want = [sample.p, sample.q, sample.r, sample.ax, sample.ay, sample.az]
             assert got == pytest.approx(want, rel=1e-6)
@@ -185,6 +199,76 @@ def test_channel_map_rejects_bad_configuration() -> None:
     with pytest.raises(LinkConfigurationError):
         ActuatorChannel(0, 0.3, sign=2.0)
     with pytest.raises(LinkConfigurationError):
-        ActuatorChannelMap(xi=ActuatorChannel(1, 0.3), eta=ActuatorChannel(1, 0.3))
+        ActuatorChannelMap(xi=(ActuatorChannel(1, 0.3),), eta=(ActuatorChannel(1, 0.3),))
+    with pytest.raises(LinkConfigurationError):
+        ActuatorChannelMap(xi=())
+    with pytest.raises(LinkConfigurationError):
+        ActuatorChannelMap(xi=tuple(ActuatorChannel(c, 0.3) for c in (10, 11, 12)))
     with pytest.raises(LinkConfigurationError):
         HilConfig(lockstep_timeout_s=0.0)
+    with pytest.raises(LinkConfigurationError):
+        HilConfig(lanes=("A", "B", "C", "D"))
+
+
+def test_two_aileron_channels_are_averaged_on_the_default_px4_plane_layout() -> None:
+    controls = [0.0] * 16
+    controls[5], controls[6], controls[7], controls[2] = -0.25, 0.25, 0.5, -0.2
+    surfaces = ActuatorChannelMap().surfaces(controls)
+    assert math.degrees(surfaces.xi_rad) == pytest.approx(5.0)  # left reversed, both averaged
+    assert math.degrees(surfaces.eta_rad) == pytest.approx(10.0)
+    assert math.degrees(surfaces.zeta_rad) == pytest.approx(-6.0)
+    controls[6] = 0.75  # one side alone moves the mean by half
+    assert math.degrees(ActuatorChannelMap().surfaces(controls).xi_rad) == pytest.approx(10.0)
+
+
+def test_position_gps_time_and_air_data_follow_the_flight() -> None:
+    """250 m/s due north, level, at 1000 m: HIL_GPS and HIL_STATE_QUATERNION move north by
+    the integrated distance, HIL_GPS carries UTC, HIL_SENSOR the ISA air data and the field."""
+    utc_start = 1_700_000_000_000_000
+    config = HilConfig(
+        port=0,
+        trim_airspeed_m_s=250.0,
+        gps_rate_hz=10.0,
+        origin=GeoOrigin(alt_m=1000.0),
+        utc_start_usec=utc_start,
+    )
+    endpoint = HilEndpoint(config)
+    client = socket.create_connection(endpoint.address, timeout=WAIT_S)
+    level = replace(aircraft_state(), u=0.0, w=0.0, v=0.0, phi=0.0, theta=0.0, psi=0.0)
+    parser = mavlink2.MAVLink(None)
+    received: list[Any] = []
+    try:
+        assert endpoint.wait_for_autopilot(WAIT_S)
+        steps = 100
+        for step in range(steps + 1):
+            endpoint.send_sensors([lane_sample(0)], level, step * 0.01)
+        deadline = time.monotonic() + WAIT_S
+        while not any(
+            m.get_type() == "HIL_STATE_QUATERNION" and m.time_usec == steps * 10_000
+            for m in received[-3:]
+        ):
+            assert time.monotonic() < deadline, "not every step arrived"
+            received.extend(parser.parse_buffer(client.recv(65536)) or [])
+    finally:
+        client.close()
+        endpoint.close()
+    origin = config.origin
+    north_deg_per_s = math.degrees(250.0 / EARTH_RADIUS_M)
+    gps = [m for m in received if m.get_type() == "HIL_GPS"]
+    assert len(gps) == 11  # every 0.1 s from t = 0
+    for index, message in enumerate(gps):
+        t_s = index * 0.1
+        assert message.time_usec == utc_start + round(t_s * 1e6)
+        assert message.lat / 1e7 == pytest.approx(origin.lat_deg + north_deg_per_s * t_s, abs=2e-7)
+        assert message.lon / 1e7 == pytest.approx(origin.lon_deg, abs=2e-7)
+        assert message.alt == 1_000_000 and message.vn == 25_000 and message.fix_type == 3
+    last_state = [m for m in received if m.get_type() == "HIL_STATE_QUATERNION"][-1]
+    assert last_state.lat / 1e7 == pytest.approx(origin.lat_deg + north_deg_per_s, abs=2e-7)
+    sensor = next(m for m in received if m.get_type() == "HIL_SENSOR")
+    assert (sensor.id, sensor.fields_updated) == (0, 0x1FFF)
+    assert sensor.abs_pressure == pytest.approx(898.746, abs=0.01)  # ISA at 1000 m, hPa
+    assert sensor.pressure_alt == pytest.approx(1000.0)
+    assert sensor.temperature == pytest.approx(8.5, abs=0.01)
+    assert sensor.diff_pressure == pytest.approx(0.5 * 1.11166 * 250.0**2 / 100.0, rel=1e-4)
+    field = (sensor.xmag, sensor.ymag, sensor.zmag)
+    assert field == pytest.approx(origin.field_ned_gauss, abs=1e-6)  # level, heading north
