@@ -24,6 +24,7 @@ from bench.scenario.model import LaneHosting, Rates, RunMode, Scenario
 from links.can.bus import BusConfig
 from links.can.idmap import ID_MAP_FILE_NAME, IdMap, load_id_map
 from links.errors import LinkConfigurationError
+from links.mavlink.hil_messages import IMU_IDS
 from links.mavlink.transport import check_url
 from links.zenoh.session import DEFAULT_ENDPOINT
 from plant.aircraft import Aircraft, load_aircraft, require_actuators
@@ -153,6 +154,13 @@ def _check_links(scenario: Scenario, lanes: tuple[str, ...]) -> None:
             "links.can.interface",
             f"no python-can interface {can_settings.interface!r} is installed (installed: "
             f"{', '.join(sorted(can.interfaces.VALID_INTERFACES))})",
+        )
+    if scenario.mavlink.hil_enabled and len(lanes) > IMU_IDS:
+        raise ScenarioError(
+            scenario.path,
+            "links.mavlink.hil_enabled",
+            f"the HIL link gives each lane a HIL_SENSOR id, and PX4 takes ids 0..{IMU_IDS - 1}: "
+            f"{scenario.architecture} has {len(lanes)} lanes ({', '.join(lanes)})",
         )
     try:
         check_url(scenario.mavlink.telemetry_url)

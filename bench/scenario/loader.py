@@ -18,12 +18,12 @@ from bench.scenario.faults import (
     FaultKind,
     ScheduledFault,
 )
+from bench.scenario.hil_settings import mavlink_settings
 from bench.scenario.model import (
     CanSettings,
     Criteria,
     FoxgloveSettings,
     LaneHosting,
-    MavlinkSettings,
     OverloadAction,
     Rates,
     RecordingSettings,
@@ -101,7 +101,7 @@ def scenario_from_data(path: Path, data: dict[str, Any]) -> Scenario:
     rates = _rates(root.table("rates"))
     links = root.table("links")
     can = _can(links.table("can"))
-    mavlink = _mavlink(links.table("mavlink"))
+    mavlink = mavlink_settings(links.table("mavlink"))
     zenoh = _zenoh(links.table("zenoh"))
     foxglove = _foxglove(links.table("foxglove"))
     links.finish()
@@ -188,19 +188,6 @@ def _lane_options(table: TomlTable) -> dict[str, dict[str, Any]]:
         if not isinstance(options, dict):
             table.fail(f"lane_options.{lane}", f"expected a table, got {options!r}")
     return {str(lane): dict(options) for lane, options in raw.items()}
-
-
-def _mavlink(table: TomlTable) -> MavlinkSettings:
-    defaults = MavlinkSettings()
-    settings = MavlinkSettings(
-        enabled=table.boolean("enabled", defaults.enabled),
-        telemetry_url=table.string("telemetry_url", defaults.telemetry_url),
-        hil_enabled=table.boolean("hil_enabled", defaults.hil_enabled),
-        hil_host=table.string("hil_host", defaults.hil_host),
-        hil_port=table.integer("hil_port", defaults.hil_port, minimum=0),
-    )
-    table.finish()
-    return settings
 
 
 def _zenoh(table: TomlTable) -> ZenohSettings:

@@ -9,6 +9,10 @@ from typing import Any
 
 from bench.scenario.faults import ScheduledFault
 from bench.scenario.pilot_inputs import PilotInput
+from links.mavlink.hil_arming import DEFAULT_COMMAND_URL
+from links.mavlink.hil_environment import GeoOrigin
+from links.mavlink.hil_messages import HilSensors
+from links.mavlink.hil_outputs import ActuatorChannelMap
 from plant.ahrs import AhrsLaneConfig
 
 
@@ -62,13 +66,31 @@ class CanSettings:
 
 @dataclass(frozen=True, slots=True)
 class MavlinkSettings:
-    """Ground-station telemetry and (optionally) the PX4-compatible HIL endpoint."""
+    """Ground-station telemetry and (optionally) the PX4-compatible HIL endpoint.
+
+    HIL: ``outputs`` maps HIL_ACTUATOR_CONTROLS channels to surfaces (default: the stock PX4
+    SITL plane's outputs); ``sensors`` says which of magnetometer, barometer and airspeed
+    sensor the bench simulates; ``gps_hz`` the HIL_GPS rate (0: none); ``origin`` where the
+    flight starts, ``origin_alt_m`` None meaning the standard-atmosphere altitude of the
+    aircraft's trim density (else the origin's default); ``arm`` whether the bench arms the
+    autopilot over ``command_url`` (its API link); the start-up waits ``reply_timeout_s``
+    for a first reply and ``arm_timeout_s`` after it for the armed bit.
+    """
 
     enabled: bool = True
     telemetry_url: str = "udpout:127.0.0.1:14550"
     hil_enabled: bool = False
     hil_host: str = "127.0.0.1"
     hil_port: int = 4560
+    outputs: ActuatorChannelMap = field(default_factory=ActuatorChannelMap)
+    sensors: HilSensors = field(default_factory=HilSensors)
+    gps_hz: float = 0.0
+    origin: GeoOrigin = field(default_factory=GeoOrigin)
+    origin_alt_m: float | None = None
+    arm: bool = True
+    command_url: str = DEFAULT_COMMAND_URL
+    reply_timeout_s: float = 30.0
+    arm_timeout_s: float = 30.0
 
 
 @dataclass(frozen=True, slots=True)
