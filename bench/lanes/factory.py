@@ -14,7 +14,6 @@ from typing import TYPE_CHECKING
 
 import can
 
-from bench.errors import BenchError
 from bench.fcc.config import FccConfig
 from bench.fcc.lane import FccLane
 from bench.fcc.laws import ControlLaws
@@ -27,13 +26,6 @@ from plant.aircraft import Aircraft
 
 if TYPE_CHECKING:
     from bench.lanes.hil_lanes import StepSource
-
-AUTOPILOT_WAIT_S = 30.0
-"""How long an external-HIL run waits for the autopilot to connect before its loop starts."""
-
-
-class ExternalFccError(BenchError):
-    """The external FCC did not show up (no autopilot on the HIL endpoint)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -93,18 +85,7 @@ def build_lane_set(context: LaneSetContext) -> LaneSet:
             security=scenario.zenoh.security,
         )
     if scenario.mavlink.hil_enabled:
-        from bench.lanes.hil_lanes import HilLaneSet  # only for an autopilot on MAVLink HIL
-        from links.mavlink.hil import HilConfig, HilEndpoint
+        from bench.lanes.hil_factory import start_hil_lane_set  # only for an autopilot on HIL
 
-        endpoint = HilEndpoint(
-            HilConfig(host=scenario.mavlink.hil_host, port=scenario.mavlink.hil_port)
-        )
-        if not endpoint.wait_for_autopilot(AUTOPILOT_WAIT_S):
-            endpoint.close()
-            host, port = endpoint.address
-            raise ExternalFccError(
-                f"{scenario.path}: links.mavlink: no autopilot connected to the HIL endpoint "
-                f"tcp {host}:{port} within {AUTOPILOT_WAIT_S:g} s"
-            )
-        return HilLaneSet(endpoint, context.step_source, context.latency)
+        return start_hil_lane_set(context)
     return ExternalLaneSet.create(lanes, context.id_map, context.aircraft, context.send)

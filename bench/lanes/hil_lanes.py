@@ -1,12 +1,15 @@
 """An external autopilot on the PX4-compatible MAVLink HIL endpoint, as the run's one lane.
 
-Each FCC step the bench sends the step's AHRS samples (one HIL_SENSOR per lane) and the truth
-(HIL_STATE_QUATERNION) stamped with the bench time; the autopilot answers with
-HIL_ACTUATOR_CONTROLS stamped with the ``time_usec`` of the step it computed from. The reply
-becomes lane A's ``SurfaceCommand``; its latency is measured on the bench clock alone, from
-the send time of that step's lane-A sample to the reply's arrival (the same
-``LatencyTracker`` as the CAN lanes). A reply older than ``stale_after_s`` counts as missing
-and the output monitor judges the silence.
+Before the scenario's time 0 the autopilot has been started up and armed
+(:func:`links.mavlink.hil_startup.start_up`, run by the lane factory; its report goes into the
+summary). Each FCC step the bench sends the step's AHRS samples (one HIL_SENSOR per lane, on
+the lane's fixed id) and the truth, stamped with the autopilot's clock; the autopilot answers
+with HIL_ACTUATOR_CONTROLS stamped with the ``time_usec`` of the step it computed from. The
+reply becomes lane A's ``SurfaceCommand``; its latency is measured on the bench clock alone,
+from the send time of that step's lane-A sample to the reply's arrival (the same
+``LatencyTracker`` as the CAN lanes). A reply without the armed bit is refused by the
+endpoint, and one older than ``stale_after_s`` counts as missing: the output monitor judges
+the silence, so a run never passes on a disarmed autopilot.
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ from bench.fcc.monitors import MonitorReport
 from bench.lanes.lane_sets import RemoteLaneSet
 from links.can.latency import LatencyTracker
 from links.mavlink.hil import HilEndpoint
+from links.mavlink.hil_startup import StartUpReport
 from links.messages import SurfaceCommand
 from plant.state import AhrsSample, AircraftState, Surfaces
 
@@ -39,10 +43,12 @@ class HilLaneSet(RemoteLaneSet):
         endpoint: HilEndpoint,
         source: StepSource,
         latency: LatencyTracker,
+        start_up: StartUpReport,
         *,
         stale_after_s: float = 0.1,
     ) -> None:
         self.endpoint = endpoint
+        self.start_up = start_up
         self._source = source
         self._latency = latency
         self._stale_after_s = stale_after_s
@@ -56,31 +62,24 @@ class HilLaneSet(RemoteLaneSet):
         return (HIL_LANE,)
 
     def exchange(self, now_s: float, pilot: Surfaces) -> None:
-        """Send this step's HIL messages and take in whatever replies arrived.
-
-        The first step is exchanged in lockstep (waiting up to the endpoint's lockstep timeout
-        for the autopilot's first reply): an autopilot's first answer takes tens of
-        milliseconds, which the output monitor would otherwise judge a silent lane.
-        """
+        """Send this step's HIL messages and take in whatever replies arrived."""
         samples, state, t_s = self._source()
         own = next((s for s in samples if s.lane == HIL_LANE), None)
-        time_usec = round(t_s * 1e6)
+        time_usec = self.endpoint.send_sensors(samples, state, t_s)
         if own is not None:
             self._seq_of[time_usec] = own.seq
             while len(self._seq_of) > _REMEMBERED_STEPS:
                 self._seq_of.popitem(last=False)
-        if self._counted is None:
-            self.endpoint.step_lockstep(samples, state, t_s)
-            reply = self.endpoint.latest
-        else:
-            self.endpoint.send_sensors(samples, state, t_s)
-            reply = self.endpoint.poll()
-        if reply is not None and reply.time_usec != self._counted:
-            self._counted = reply.time_usec
-            seq = self._seq_of.get(reply.time_usec)
-            if seq is not None:
-                self._latency.note_command_received(HIL_LANE, seq, now_s)
-            self._command = SurfaceCommand(HIL_LANE, seq or 0, now_s, reply.surfaces)
+        reply = self.endpoint.poll()
+        if reply is None or reply.time_usec == self._counted:
+            return
+        if reply.time_usec < self.start_up.scenario_start_usec:
+            return  # an answer to a start-up step: the aircraft was held at trim then
+        self._counted = reply.time_usec
+        seq = self._seq_of.get(reply.time_usec)
+        if seq is not None:
+            self._latency.note_command_received(HIL_LANE, seq, now_s)
+        self._command = SurfaceCommand(HIL_LANE, seq or 0, now_s, reply.surfaces)
 
     def commands(self, now_s: float) -> dict[str, SurfaceCommand | None]:
         """Lane A's latest reply as a command, None once older than ``stale_after_s``."""
@@ -101,8 +100,9 @@ class HilLaneSet(RemoteLaneSet):
         """No lane faults on an FCC that is not ours."""
 
     def summary(self) -> dict[str, Any]:
-        """The HIL exchange counters (replies, stale, rejected, ...)."""
-        return {"hil": asdict(self.endpoint.counters)}
+        """The HIL exchange counters (replies, stale, rejected, disarmed, ...) and what the
+        start-up took."""
+        return {"hil": {**asdict(self.endpoint.counters), "start_up": self.start_up.to_dict()}}
 
     def close(self) -> None:
         """Close the HIL socket; twice is harmless."""

@@ -88,6 +88,7 @@ class BenchRig:
             for fault in reversed(scenario.faults)
         }
         self.latency = LatencyTracker()
+        self._t_s = 0.0  # the last manager cycle's time (read by the HIL start-up already)
         self.buses = BenchBuses(description.buses, frame_sink)
         try:
             self.ahrs = AhrsTransmitter(
@@ -133,7 +134,6 @@ class BenchRig:
         # their buses every cycle, so a command is stamped within a cycle of its arrival
         self.waits_on_commands = description.hosting is not LaneHosting.INLINE
         """Whether :meth:`receive_commands_until` is worth calling between cycles."""
-        self._t_s = 0.0
 
     def cycle(self, k: int) -> CycleResult:
         """Plant step ``k`` and every task due in it (see the module docstring)."""

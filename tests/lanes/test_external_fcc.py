@@ -1,17 +1,15 @@
-"""External FCC mode: an FCC that is not hilbench's answers on the CAN buses (plain python-can)
-or on the MAVLink HIL endpoint (plain pymavlink); the bench measures its latency, applies its
-commands and judges them."""
+"""External FCC mode: an FCC that is not hilbench's answers on the CAN buses (plain python-can);
+the bench measures its latency, applies its commands and judges them. An autopilot on the
+MAVLink HIL endpoint is ``test_px4_hil.py``'s (a peer that behaves like PX4)."""
 
 from __future__ import annotations
 
-import json
-import signal
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
-from lane_runs import free_tcp_port, options, untimed_failures
+from lane_runs import options, untimed_failures
 
 from bench.recording import read_signals
 from bench.runner.run import run_scenario
@@ -35,10 +33,6 @@ lanes = "external"
 [links.can]
 interface = "zenoh"
 
-[links.mavlink]
-hil_enabled = {hil}
-hil_port = {hil_port}
-
 [fcc.laws.pitch]
 gain = 0.12
 authority_deg = 2.0
@@ -55,10 +49,9 @@ forbid_events = ["lane_failed", "reversion_manual"]
 """
 
 
-def _scenario(tmp_path: Path, name: str, *, hil_port: int = 0) -> Path:
+def _scenario(tmp_path: Path, name: str) -> Path:
     path = tmp_path / f"{name}.toml"
-    hil = "true" if hil_port else "false"
-    path.write_text(EXTERNAL.format(name=name, hil=hil, hil_port=hil_port or 4560))
+    path.write_text(EXTERNAL.format(name=name))
     return path
 
 
@@ -111,42 +104,4 @@ def test_a_plain_python_can_fcc_answers_on_the_zenoh_buses(tmp_path: Path, endpo
     rejects = summary["can"]["rejects"]["A"]
     assert sum(count for reason, count in rejects.items() if reason != "stale") == 0, rejects
     assert summary["lanes"]["hosting"] == "external"
-    _applied(outcome.folder)
-
-
-def test_a_plain_pymavlink_autopilot_answers_on_the_hil_endpoint(
-    tmp_path: Path, endpoint: str
-) -> None:
-    port = free_tcp_port()
-    autopilot = subprocess.Popen(
-        # it answers until told the run is over (60 s: a bound for a failed run only)
-        [sys.executable, str(HERE / "hil_autopilot.py"), str(port), str(GAIN), str(BIAS_DEG), "60"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    try:
-        outcome = run_scenario(
-            load_scenario(_scenario(tmp_path, "external_hil", hil_port=port)),
-            options(tmp_path, endpoint),
-        )
-        autopilot.terminate()  # the run is over: it prints what it answered and exits
-        out, err = autopilot.communicate(timeout=30)
-        # (or the signal finds it already on its way out, having found the link closed)
-    finally:
-        if autopilot.poll() is None:
-            autopilot.kill()
-            autopilot.wait()
-    assert autopilot.returncode in (0, -signal.SIGTERM), err
-    assert json.loads(out.splitlines()[-1])["answered"] > 250, err  # pymavlink prints too
-    summary = outcome.summary
-    failed = untimed_failures(summary)
-    assert not failed, failed
-    replies = summary["lanes"]["hil"]["replies"]
-    assert replies > 250  # of the 400 steps (200 Hz for 2 s): the answers reached the bench
-    latency = summary["latency_us"]["can_A"]
-    # each step the bench traces the newest reply to its sample; a bench that runs late (a
-    # busy host) finds several at once and traces the newest only, so count no more than that
-    assert 0 < latency["n"] <= replies
-    assert 0.0 < latency["p50"] < 20_000.0
     _applied(outcome.folder)
