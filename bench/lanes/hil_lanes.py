@@ -74,7 +74,9 @@ class HilLaneSet(RemoteLaneSet):
         if reply is None or reply.time_usec == self._counted:
             return
         if reply.time_usec < self.start_up.scenario_start_usec:
-            return  # an answer to a start-up step: the aircraft was held at trim then
+            if self._command is None:  # its armed output at trim, until it answers the scenario
+                self._command = SurfaceCommand(HIL_LANE, 0, now_s, reply.surfaces)
+            return
         self._counted = reply.time_usec
         seq = self._seq_of.get(reply.time_usec)
         if seq is not None:

@@ -53,7 +53,8 @@ class ArmingLink:
         if kind == "HEARTBEAT" and message.get_srcSystem() == self.target_system:
             self.state.heartbeats += 1
         elif kind == "COMMAND_ACK" and message.command == ARM_DISARM:
-            self.state.last_ack = mavlink2.enums["MAV_RESULT"][message.result].name
+            result = mavlink2.enums["MAV_RESULT"].get(message.result)
+            self.state.last_ack = f"result {message.result}" if result is None else result.name
         elif kind == "STATUSTEXT":
             self.state.last_text = str(message.text).rstrip("\x00")
 

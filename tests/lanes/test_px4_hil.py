@@ -19,6 +19,7 @@ from bench.lanes.hil_factory import ExternalFccError
 from bench.recording import read_signals
 from bench.runner.run import run_scenario
 from bench.scenario.loader import load_scenario
+from links.mavlink.dialect import mavlink2
 from links.mavlink.hil import HilConfig, HilEndpoint
 from plant.state import AhrsSample, AircraftState, Surfaces
 
@@ -224,6 +225,8 @@ def test_a_lane_dropout_keeps_the_sensor_ids_and_the_clock() -> None:
             time.sleep(0.01)
         for step, lanes in enumerate(patterns, start=1):
             hil.send_sensors([_sample(lane, step) for lane in lanes], STILL, step * 0.005)
+        # what a fourth lane would send: the peer drops it whole, as PX4 does
+        hil.link.send(mavlink2.MAVLink_hil_sensor_message(1, *[0.0] * 13, 0x3F, 3))
         hil.close()  # the peer ends when the link closes
         report = peer.report()
     finally:
@@ -232,6 +235,7 @@ def test_a_lane_dropout_keeps_the_sensor_ids_and_the_clock() -> None:
     by_step: dict[int, list[tuple[int, int]]] = {}
     for t_usec, sensor_id, fields in report["sensors"]:
         by_step.setdefault(t_usec, []).append((sensor_id, fields))
+    assert by_step.pop(1) == [(3, 0x3F)]  # sent last, stamped 1 us: its own "step"
     full = {0: 0x1FFF, 1: 0x1BFF, 2: 0x3F}  # PX4 SensorSource bits per id
     assert list(by_step.values()) == [
         [(0, full[0]), (1, full[1]), (2, full[2])],
@@ -240,4 +244,4 @@ def test_a_lane_dropout_keeps_the_sensor_ids_and_the_clock() -> None:
         [(0, 0), (2, full[2])],
         [(0, full[0]), (1, full[1]), (2, full[2])],
     ]
-    assert report["steps"] == len(patterns) and report["dropped"] == 0
+    assert report["steps"] == len(patterns) and report["dropped"] == 1

@@ -32,6 +32,7 @@ from links.mavlink import (
 )
 from links.mavlink.dialect import mavlink2
 from links.mavlink.hil_environment import EARTH_RADIUS_M
+from links.mavlink.hil_startup import StartUpError, StartUpTimeouts, start_up
 
 LOCKSTEP_STEPS = 10
 REALTIME_STEPS = 5
@@ -272,3 +273,26 @@ def test_position_gps_time_and_air_data_follow_the_flight() -> None:
     assert sensor.diff_pressure == pytest.approx(0.5 * 1.11166 * 250.0**2 / 100.0, rel=1e-4)
     field = (sensor.xmag, sensor.ymag, sensor.zmag)
     assert field == pytest.approx(origin.field_ned_gauss, abs=1e-6)  # level, heading north
+
+
+def test_start_up_names_a_silent_or_vanished_autopilot() -> None:
+    """A client that connects and never answers: ``no reply``; one that leaves: ``no
+    connection``. Either way the start-up kept stepping, never waiting on a reply."""
+    for leaves in (False, True):
+        endpoint = HilEndpoint(HilConfig(port=0))
+        client = socket.create_connection(endpoint.address, timeout=WAIT_S)
+        try:
+            assert endpoint.wait_for_autopilot(WAIT_S)
+            if leaves:
+                client.close()
+            with pytest.raises(StartUpError) as failed:
+                timeouts = StartUpTimeouts(reply_s=WAIT_S if leaves else 0.2)
+                start_up(endpoint, None, aircraft_state(), 0.005, timeouts)
+        finally:
+            client.close()
+            endpoint.close()
+        if leaves:
+            assert str(failed.value).startswith("no connection: the autopilot disconnected")
+        else:
+            assert str(failed.value).startswith("no reply: no HIL_ACTUATOR_CONTROLS to ")
+            assert endpoint.counters.sensor_steps >= 2 and endpoint.counters.lockstep_timeouts == 0
