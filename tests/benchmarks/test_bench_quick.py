@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 
+from bench.benchmarks.suite import SECTIONS
 from bench.cli import main
 
 EXPECTED_PREFIXES = (
@@ -41,9 +42,6 @@ EXPECTED_PREFIXES = (
     "scaling: 3 lane(s)",
     "scaling fit vs plant rate",
     "scaling fit vs lanes",
-    "JSBSim F-16 plant step",
-    "f16_large_pull lockstep run",
-    "load f16_jsbsim",
     "garbage on live buses: injected frames accounted for",
     "garbage on live buses: failed criteria",
     "garbage on live buses: lateness p99",
@@ -52,9 +50,15 @@ EXPECTED_PREFIXES = (
 )
 
 
+OWN_TESTS = {"jsbsim", "mcap"}
+"""Sections whose rows their own tests check (``test_bench_jsbsim.py``, ``test_mcap_bench.py``):
+left out here, so the suite flies them once."""
+
+
 def test_bench_quick_produces_every_row(tmp_path: Path, capsys: object) -> None:
     out = tmp_path / "bench.json"
-    assert main(["bench", "--quick", "--json", str(out)]) == 0
+    sections = ",".join(name for name in SECTIONS if name not in OWN_TESTS)
+    assert main(["bench", "--quick", "--only", sections, "--json", str(out)]) == 0
     document = json.loads(out.read_text(encoding="utf-8"))
     rows = document["rows"]
     names = [row["name"] for row in rows]
