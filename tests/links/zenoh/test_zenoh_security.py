@@ -97,7 +97,9 @@ def secure(tmp_path: Path) -> tuple[Path, dict[str, Any], int]:
     ca.cert_pem.write_to_path(str(tmp_path / "ca.pem"))
     cert.private_key_pem.write_to_path(str(tmp_path / "bench-key.pem"))
     cert.cert_chain_pems[0].write_to_path(str(tmp_path / "bench-cert.pem"))
-    (tmp_path / "users.txt").write_text("bench:bench-secret\nmonitor:monitor-secret\n")
+    (tmp_path / "users.txt").write_text(
+        "bench:bench-secret\nmonitor:monitor-secret\nguest:guest-secret\n"
+    )
     (tmp_path / "monitor-password").write_text("monitor-secret\n")
     port = _free_port()
     text = (configs_dir() / "scenarios" / "triplex_pitch_sas.toml").read_text()
@@ -191,6 +193,44 @@ def test_a_monitor_may_watch_but_its_params_writes_change_nothing(
     assert heard is not None  # the monitor watches
     assert changes == [("SAS_Q_GAIN1", 0.2)]  # only the bench's identity writes params
     assert lane.invalid == 0
+
+
+def test_a_client_the_acl_names_nowhere_may_connect_but_neither_watch_nor_write(
+    secure: tuple[Path, dict[str, Any], int],
+) -> None:
+    """``guest`` has valid credentials but no policy: the default ``deny`` keeps its
+    subscription from being served and drops its puts, while a monitor beside it watches."""
+    _, security, port = secure
+    endpoint = f"tls/localhost:{port}"
+    with ExitStack() as stack:
+        bench = stack.enter_context(
+            MonitorPublisher("secure", endpoint, extra=security, max_rate_hz=0.0)
+        )
+        lane = ParameterInbox(endpoint, "secure", security)
+        stack.callback(lane.close)
+        watcher = stack.enter_context(
+            MonitorSubscriber(
+                ZenohEndpoints.join(endpoint, _as(security, "monitor", "monitor-secret")), "secure"
+            )
+        )
+        guest = stack.enter_context(
+            MonitorSubscriber(
+                ZenohEndpoints.join(endpoint, _as(security, "guest", "guest-secret")), "secure"
+            )
+        )
+        guest_session = open_session(
+            ZenohEndpoints.join(endpoint, _as(security, "guest", "guest-secret"))
+        )
+        stack.callback(close_session, guest_session)
+        guest_session.put(params_key("secure"), b'{"name": "SAS_Q_GAIN1", "value": 0.0}')
+        for cycle in range(1, 6):
+            bench.timing({"cycles": cycle})
+        heard = watcher.wait_for(lambda m: m.payload.get("cycles") == 5, 30.0)
+        time.sleep(1.0)  # the guest's copies, were they routed, had every chance to arrive
+        changes = lane.take()
+    assert heard is not None  # the monitor watches
+    assert guest.received == 0  # the guest's subscription is not served
+    assert changes == []  # and its write changed nothing
 
 
 def test_the_secure_profiles_run_passes_and_is_watched_by_a_monitor(
