@@ -10,7 +10,10 @@ import select
 import struct
 import subprocess
 import sys
-from typing import IO, Any
+from collections.abc import Callable
+from typing import IO, Any, TypeVar
+
+Job = TypeVar("Job")
 
 LENGTH = struct.Struct("<I")
 """Each chunk on the pipe is its length, then that many bytes of pickle."""
@@ -81,3 +84,20 @@ def write_to_helper(
         except BrokenPipeError:
             raise HelperStoppedError from None
         del out[:written]
+
+
+def serve_job(job_type: type[Job], fly: Callable[[Job, IO[bytes]], None], what: str) -> int:
+    """A helper process's ``main``: read one ``job_type`` chunk on stdin, ``fly`` it onto
+    stdout; 0 when done (or when the run stopped reading first), 1 with one line on stderr,
+    starting with ``what``, on any error (the run reads that line)."""
+    try:
+        job = read_chunk(sys.stdin.buffer)
+        if not isinstance(job, job_type):
+            raise TypeError(f"expected a {job_type.__name__} on stdin, got {type(job).__name__}")
+        fly(job, sys.stdout.buffer)
+    except BrokenPipeError:
+        return 0  # the run ended first (interrupted): nobody wants the rest
+    except Exception as error:
+        print(f"{what}: {type(error).__name__}: {error}", file=sys.stderr)
+        return 1
+    return 0

@@ -14,7 +14,7 @@ import sys
 from typing import IO
 
 from bench.fcc.transients import ReferenceValues
-from bench.runner.child_pipe import encode_chunk, read_chunk
+from bench.runner.child_pipe import encode_chunk, serve_job
 from bench.runner.reference_replay import ReferenceJob, fly_without_faults
 
 ROWS_PER_CHUNK = 100
@@ -37,17 +37,7 @@ def fly(job: ReferenceJob, stdout: IO[bytes]) -> None:
 
 def main() -> int:
     """Fly the job read on stdin; 0 when every state was written."""
-    try:
-        job = read_chunk(sys.stdin.buffer)
-        if not isinstance(job, ReferenceJob):
-            raise TypeError(f"expected a ReferenceJob on stdin, got {type(job).__name__}")
-        fly(job, sys.stdout.buffer)
-    except BrokenPipeError:
-        return 0  # the run ended first: nobody wants the rest
-    except Exception as error:  # the run reads this line
-        print(f"no-fault reference: {type(error).__name__}: {error}", file=sys.stderr)
-        return 1
-    return 0
+    return serve_job(ReferenceJob, fly, "no-fault reference")
 
 
 if __name__ == "__main__":

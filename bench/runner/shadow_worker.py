@@ -14,7 +14,7 @@ import sys
 from typing import IO
 
 from bench.paths import configs_dir
-from bench.runner.child_pipe import encode_chunk, read_chunk
+from bench.runner.child_pipe import encode_chunk, serve_job
 from bench.runner.comparison import NoSasShadow, ShadowJob, nosas_values
 from plant.aircraft import load_aircraft
 
@@ -38,17 +38,7 @@ def fly(job: ShadowJob, stdout: IO[bytes]) -> None:
 
 def main() -> int:
     """Fly the job read on stdin; 0 when every row was written."""
-    try:
-        job = read_chunk(sys.stdin.buffer)
-        if not isinstance(job, ShadowJob):
-            raise TypeError(f"expected a ShadowJob on stdin, got {type(job).__name__}")
-        fly(job, sys.stdout.buffer)
-    except BrokenPipeError:
-        return 0  # the run ended first (interrupted): nobody wants the rest
-    except Exception as error:  # the run reads this line
-        print(f"no-SAS shadow: {type(error).__name__}: {error}", file=sys.stderr)
-        return 1
-    return 0
+    return serve_job(ShadowJob, fly, "no-SAS shadow")
 
 
 if __name__ == "__main__":
