@@ -22,7 +22,14 @@ from typing import IO, Any
 from bench.recording.errors import RecordingError
 from bench.recording.mcap_setup import WriterSetup
 from bench.recording.signals import FloatRow
-from bench.runner.child_pipe import HelperStoppedError, encode_chunk, start_helper, write_to_helper
+from bench.runner.child_pipe import (
+    HelperStoppedError,
+    close_helper_pipes,
+    encode_chunk,
+    start_helper,
+    stop_helper,
+    write_to_helper,
+)
 
 PIPE_BYTES = 1 << 20
 ITEMS_PER_CHUNK = 16
@@ -160,7 +167,7 @@ class RecordingProcess:
             raise self._failure(f"did not finish within {CLOSE_TIMEOUT_S:g} s") from None
         if code != 0:
             raise self._failure(f"exited with code {code}")
-        self._drain_pipes()
+        close_helper_pipes(self._process)
 
     def _hand_over_items(self) -> None:
         if self._items:
@@ -178,22 +185,9 @@ class RecordingProcess:
             self._sent_s = time.monotonic()
 
     def _failure(self, what: str) -> RecordingError:
-        if self._process.poll() is None:
-            self._process.kill()
-        self._process.wait()
-        detail = self._drain_pipes()
+        detail = stop_helper(self._process)
         where = self.setup.mcap_path or "the live Foxglove server"
         self._failed = RecordingError(
             f"recording process {what}{': ' + detail if detail else ''} ({where})"
         )
         return self._failed
-
-    def _drain_pipes(self) -> str:
-        said = b""
-        stderr, stdout = self._process.stderr, self._process.stdout
-        if stderr is not None and not stderr.closed:
-            said = stderr.read()
-            stderr.close()
-        if stdout is not None and not stdout.closed:
-            stdout.close()
-        return said.decode(errors="replace").strip()

@@ -25,7 +25,14 @@ import can
 
 from bench.recording.errors import RecordingError
 from bench.runner.can_log_writer import FrameRecord
-from bench.runner.child_pipe import HelperStoppedError, encode_chunk, start_helper, write_to_helper
+from bench.runner.child_pipe import (
+    HelperStoppedError,
+    close_helper_pipes,
+    encode_chunk,
+    start_helper,
+    stop_helper,
+    write_to_helper,
+)
 
 PIPE_BYTES = 1 << 20
 """The pipe's buffer is raised to this where the kernel allows (seconds of frames)."""
@@ -167,7 +174,7 @@ class CanLogProcess:
             raise self._failure(f"did not finish within {CLOSE_TIMEOUT_S:g} s") from None
         if code != 0:
             raise self._failure(f"exited with code {code}")
-        self._drain_pipes()
+        close_helper_pipes(self._process)
 
     def _hand_over(self, block: bool) -> None:
         """Pickle the packed frames onto the outgoing bytes and write what the pipe takes
@@ -191,23 +198,9 @@ class CanLogProcess:
 
     def _failure(self, what: str) -> RecordingError:
         """The error to raise (and remember), with the writer's own last words."""
-        if self._process.poll() is None:
-            self._process.kill()
-        self._process.wait()
-        detail = self._drain_pipes()
+        detail = stop_helper(self._process)
         files = ", ".join(str(path) for paths in self._paths.values() for path in paths)
         self._failed = RecordingError(
             f"CAN log writer {what}{': ' + detail if detail else ''} ({files})"
         )
         return self._failed
-
-    def _drain_pipes(self) -> str:
-        """Close the writer's outputs; what it said on stderr."""
-        said = b""
-        stderr, stdout = self._process.stderr, self._process.stdout
-        if stderr is not None and not stderr.closed:
-            said = stderr.read()
-            stderr.close()
-        if stdout is not None and not stdout.closed:
-            stdout.close()
-        return said.decode(errors="replace").strip()

@@ -101,3 +101,24 @@ def serve_job(job_type: type[Job], fly: Callable[[Job, IO[bytes]], None], what: 
         print(f"{what}: {type(error).__name__}: {error}", file=sys.stderr)
         return 1
     return 0
+
+
+def stop_helper(process: subprocess.Popen[bytes]) -> str:
+    """Kill ``process`` if it still runs, wait for it, close its outputs; what it said on
+    stderr (its last words, for the error that names it)."""
+    if process.poll() is None:
+        process.kill()
+    process.wait()
+    return close_helper_pipes(process)
+
+
+def close_helper_pipes(process: subprocess.Popen[bytes]) -> str:
+    """Close an ended helper's outputs; what it said on stderr."""
+    said = b""
+    stderr, stdout = process.stderr, process.stdout
+    if stderr is not None and not stderr.closed:
+        said = stderr.read()
+        stderr.close()
+    if stdout is not None and not stdout.closed:
+        stdout.close()
+    return said.decode(errors="replace").strip()

@@ -16,7 +16,7 @@ import select
 from collections import deque
 from typing import Any
 
-from bench.runner.child_pipe import LENGTH, encode_chunk, start_helper
+from bench.runner.child_pipe import LENGTH, encode_chunk, start_helper, stop_helper
 
 READ_BYTES = 1 << 16
 
@@ -85,16 +85,9 @@ class HelperRows:
 
     def _fail(self, what: str) -> None:
         if self.failure is None:
-            self._process.wait()
-            said = self._process.stderr.read() if self._process.stderr is not None else b""
-            detail = said.decode(errors="replace").strip()
+            detail = stop_helper(self._process)
             self.failure = f"{self._what} {what}" + (f": {detail}" if detail else "")
 
     def close(self) -> None:
         """Stop the process (it may still be flying rows nobody wants); twice is harmless."""
-        if self._process.poll() is None:
-            self._process.kill()
-        self._process.wait()
-        for stream in (self._process.stdout, self._process.stderr):
-            if stream is not None:
-                stream.close()
+        stop_helper(self._process)
