@@ -187,6 +187,12 @@ def _print_summary(summary: dict[str, object], folder: Path) -> None:
         f"max {lateness['max']:.0f} us; overruns {timing['overruns']}"
         f" ({timing.get('overruns_machine', 0)} the machine's)"
     )
+    queue = timing.get("run_queue")
+    if isinstance(queue, dict) and queue["wait_s"] >= 0.001:
+        print(
+            f"  the loop waited {queue['wait_s']:.3f} s for a CPU other tasks held "
+            f"({queue['involuntary_switches']} preemptions)"
+        )
     execution, load = timing["execution_us"], timing["load"]
     print(
         f"  cycle execution p50 {execution['p50']:.0f} us p99 {execution['p99']:.0f} us "

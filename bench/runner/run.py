@@ -46,6 +46,7 @@ from bench.runner.process_age import process_age_s
 from bench.runner.progress import ProgressLine
 from bench.runner.reference_process import ReferenceProcess
 from bench.runner.rig import BenchRig
+from bench.runner.run_queue import RunQueueReading
 from bench.runner.shadow_process import ShadowProcess
 from bench.runner.signals import RowSnapshot, SignalRow
 from bench.runner.stop_signals import StopRequest, TerminatedError, stop_on_signals
@@ -238,6 +239,7 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
         )
         startup_s = process_age_s()
         wall_start, cpu_start = time.monotonic(), time.process_time()
+        queue_start = RunQueueReading.now()
         try:
             if verdict_override is None:
                 loop.run()
@@ -246,10 +248,13 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
         finally:
             wall_time = time.monotonic() - wall_start
             cpu_time = time.process_time() - cpu_start
+            queue_end = RunQueueReading.now()
             loop.finish()
             rig.stop_lanes()  # lane processes exit before the summary records their codes
             summary = _summary(scenario, mode, seed, loop, rig, (wall_time, cpu_time), shadow)
             summary["timing"]["warm_up_cycles"] = warm_up_cycles
+            if queue_start is not None and queue_end is not None:
+                summary["timing"]["run_queue"] = queue_end.since(queue_start)
             summary["startup_s"] = startup_s
             if shadow is not None and shadow.failure is not None:
                 summary["comparison_error"] = shadow.failure
