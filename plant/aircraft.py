@@ -123,7 +123,8 @@ class Aircraft:
     ``jsbsim`` is set for a JSBSim aircraft file (``plant.jsbsim_model``): the nonlinear model
     the plant flies; the derivatives are then its linearisation at the trim.
     ``state_space`` is set (and ``mass``, ``longitudinal`` and ``short_period`` are ``None``)
-    for a model given as matrices (``plant.state_space_model``).
+    for a model given as matrices (``plant.state_space_model``). ``actuators`` are keyed by
+    channel: ``eta``, ``xi``, ``zeta``, and ``collective`` for a model that has one.
     """
 
     name: str
@@ -137,6 +138,11 @@ class Aircraft:
     reference: str = ""
     jsbsim: JsbsimModel | None = None
     state_space: StateSpaceModel | None = None
+
+    @property
+    def has_collective(self) -> bool:
+        """Whether the aircraft has a collective actuator (the fourth command channel)."""
+        return "collective" in self.actuators
 
     def require_mass(self) -> MassProperties:
         """``mass``, for the derivative models that need it (a state-space model has none)."""

@@ -102,6 +102,7 @@ class AircraftPlant:
         trim = aircraft.trim
         self._u0, self._w0, self._th0 = trim.U0_m_s, trim.W0_m_s, trim.theta0_rad
         self._alpha0 = math.atan2(trim.W0_m_s, trim.U0_m_s)
+        self._collective = self._b.shape[1] == 4  # a fourth input: the collective channel
         self._x: FloatArray = np.zeros(self._a.shape[0])
         self._t0_s = 0.0
         self._ticks: dict[float, int] = {}
@@ -112,7 +113,8 @@ class AircraftPlant:
     def _continuous_model(
         self, aircraft: Aircraft
     ) -> tuple[FloatArray, FloatArray, tuple[str, ...]]:
-        """``(A, B)`` with inputs ``[eta, xi, zeta]`` and the state names (a subclass's hook)."""
+        """``(A, B)`` with inputs ``[eta, xi, zeta]`` (``[eta, xi, zeta, collective]`` for a
+        model with a collective channel) and the state names (a subclass's hook)."""
         return combined_a_b(aircraft)
 
     def _stepper(self, dt_s: float) -> FloatArray:
@@ -150,7 +152,16 @@ class AircraftPlant:
     def advance(self, dt_s: float, surfaces: Surfaces) -> None:
         """Advance ``dt_s`` with ``surfaces`` held, leaving ``state`` to be derived when read."""
         n = self._x.shape[0]
-        xu = np.concatenate((self._x, (surfaces.eta_rad, surfaces.xi_rad, surfaces.zeta_rad)))
+        if self._collective:
+            u: tuple[float, ...] = (
+                surfaces.eta_rad,
+                surfaces.xi_rad,
+                surfaces.zeta_rad,
+                surfaces.collective_rad,
+            )
+        else:
+            u = (surfaces.eta_rad, surfaces.xi_rad, surfaces.zeta_rad)
+        xu = np.concatenate((self._x, u))
         out = self._stepper(dt_s) @ xu
         self._x = out[:n]
         ticks = self._ticks.get(dt_s, 0) + 1
@@ -183,7 +194,8 @@ class AircraftPlant:
 
     def _derive_at_rest(self, surfaces: Surfaces) -> AircraftState:
         """The state for the current ``x`` and ``surfaces`` (after a reset)."""
-        u = np.array([surfaces.eta_rad, surfaces.xi_rad, surfaces.zeta_rad])
+        inputs = [surfaces.eta_rad, surfaces.xi_rad, surfaces.zeta_rad, surfaces.collective_rad]
+        u = np.array(inputs[: self._b.shape[1]])
         xd = self._a @ self._x + self._b @ u
         return self._derive(surfaces, self._x.tolist(), xd.tolist())
 

@@ -8,6 +8,10 @@ the summed SAS contribution freezes (the surface stays where it was) while the p
 full control; on
 reversion to manual it is removed, faded linearly over ``fade_s`` (0 removes it in one step).
 The result is the demand handed to the power control unit (``plant.actuator``).
+
+A mechanism built with ``collective=True`` also sums the collective channel (a helicopter's
+fourth series actuator) the same way; without it the collective demand is the pilot's alone
+and no work is spent on that axis.
 """
 
 from __future__ import annotations
@@ -81,27 +85,44 @@ class LaneMechanism:
     authority
         Optional stroke of the series actuators (rad, per axis, > 0): the combined SAS
         contribution is clamped to it whatever the lanes command. ``None``: no stroke limit.
+    collective
+        Whether the collective channel is summed too (clamped to ``authority.collective_rad``,
+        which may be 0: no collective series actuator).
     """
 
     def __init__(
-        self, lane_sum: LaneSum, fade_s: float = 0.0, authority: Surfaces | None = None
+        self,
+        lane_sum: LaneSum,
+        fade_s: float = 0.0,
+        authority: Surfaces | None = None,
+        *,
+        collective: bool = False,
     ) -> None:
         if not (math.isfinite(fade_s) and fade_s >= 0.0):
             raise ModelError(f"fade_s must be a finite number >= 0, got {fade_s!r}")
-        if authority is not None and not all(
-            math.isfinite(getattr(authority, axis)) and getattr(authority, axis) > 0.0
-            for axis in _AXES
+        if authority is not None and not (
+            all(
+                math.isfinite(getattr(authority, axis)) and getattr(authority, axis) > 0.0
+                for axis in _AXES
+            )
+            and math.isfinite(authority.collective_rad)
+            and authority.collective_rad >= 0.0
         ):
-            raise ModelError(f"authority must be finite and > 0 on every axis, got {authority}")
+            raise ModelError(
+                f"authority must be finite and > 0 on every axis (>= 0 on the collective: "
+                f"0 for no collective SAS), got {authority}"
+            )
         self.lane_sum = lane_sum
         self.fade_s = fade_s
         self.authority = authority
+        self.collective = collective
         self._combine: Callable[[Sequence[float]], float] = (
             mid_value if lane_sum is LaneSum.MID_VALUE else _mean
         )
         self._limits = (
             None if authority is None else (authority.eta_rad, authority.xi_rad, authority.zeta_rad)
         )
+        self._collective_limit = math.inf if authority is None else authority.collective_rad
         self._mode = MechanismMode.ENGAGED
         self._sas = Surfaces()
         self._fade_from = Surfaces()
@@ -132,6 +153,8 @@ class LaneMechanism:
             self._mode = MechanismMode.FROZEN
             if at is not None:
                 self._sas = self._clamp(at.eta_rad, at.xi_rad, at.zeta_rad)
+                if self.collective:
+                    self._sas = self._with_collective(self._sas, at.collective_rad)
 
     def revert(self) -> None:
         """Reversion to manual: remove the SAS contribution (faded over ``fade_s``)."""
@@ -161,6 +184,11 @@ class LaneMechanism:
                 combine([d.xi_rad - xi for d in demands]),
                 combine([d.zeta_rad - zeta for d in demands]),
             )
+            if self.collective:
+                collective = pilot.collective_rad
+                self._sas = self._with_collective(
+                    self._sas, combine([d.collective_rad - collective for d in demands])
+                )
         elif self._mode is MechanismMode.MANUAL:
             self._fade_elapsed_s += dt_s
             remaining = (
@@ -168,13 +196,30 @@ class LaneMechanism:
             )
             start = self._fade_from
             self._sas = Surfaces(
-                start.eta_rad * remaining, start.xi_rad * remaining, start.zeta_rad * remaining
+                start.eta_rad * remaining,
+                start.xi_rad * remaining,
+                start.zeta_rad * remaining,
+                start.collective_rad * remaining,
+            )
+        sas = self._sas
+        if self.collective:
+            return Surfaces(
+                pilot.eta_rad + sas.eta_rad,
+                pilot.xi_rad + sas.xi_rad,
+                pilot.zeta_rad + sas.zeta_rad,
+                pilot.collective_rad + sas.collective_rad,
             )
         return Surfaces(
-            pilot.eta_rad + self._sas.eta_rad,
-            pilot.xi_rad + self._sas.xi_rad,
-            pilot.zeta_rad + self._sas.zeta_rad,
+            pilot.eta_rad + sas.eta_rad,
+            pilot.xi_rad + sas.xi_rad,
+            pilot.zeta_rad + sas.zeta_rad,
+            pilot.collective_rad,
         )
+
+    def _with_collective(self, sas: Surfaces, collective: float) -> Surfaces:
+        """``sas`` with its collective part set, limited to the stroke if any."""
+        limit = self._collective_limit
+        return Surfaces(sas.eta_rad, sas.xi_rad, sas.zeta_rad, min(max(collective, -limit), limit))
 
     def _clamp(self, eta: float, xi: float, zeta: float) -> Surfaces:
         """The SAS contribution ``(eta, xi, zeta)``, each axis limited to the stroke if any."""

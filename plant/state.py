@@ -8,6 +8,9 @@ printed signs):
 * ``eta`` (tailplane/elevator): positive nose-up, so ``M_eta > 0``.
 * ``xi`` (aileron): positive rolls right wing down, so ``L_xi > 0``.
 * ``zeta`` (rudder): positive yaws nose right, so ``N_zeta > 0``.
+* ``collective`` (a helicopter's main-rotor collective pitch): positive raises the blade
+  angle, so the rotor thrust grows and the aircraft climbs (``Z_collective < 0``). Aircraft
+  without one leave it at 0.
 """
 
 from __future__ import annotations
@@ -20,11 +23,13 @@ GRAVITY_M_S2 = 9.80665
 
 @dataclass(frozen=True, slots=True)
 class Surfaces:
-    """Control-surface positions (or commands) in radians."""
+    """Control-surface positions (or commands) in radians; ``collective_rad`` only moves on
+    an aircraft with a collective actuator."""
 
     eta_rad: float = 0.0
     xi_rad: float = 0.0
     zeta_rad: float = 0.0
+    collective_rad: float = 0.0
 
 
 @dataclass(frozen=True, slots=True)

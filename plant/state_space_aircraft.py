@@ -3,6 +3,8 @@
 Kept apart from ``plant.aircraft`` so that its loader only dispatches here: the
 ``[trim]`` table of such a file allows hover (``U0_m_s = 0``) and a trim bank
 ``phi0_deg``, and ``[actuators]`` is keyed by the model's input names, one table per input.
+The aircraft's ``actuators`` are keyed by channel: ``eta``, ``xi``, ``zeta`` always, and
+``collective`` when that channel drives an input.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from types import MappingProxyType
 from typing import Any
 
 from plant.aircraft import ActuatorSpec, Aircraft, LateralDerivatives, Trim, _Reader
-from plant.state_space_model import CHANNELS, parse_state_space
+from plant.state_space_model import ALL_CHANNELS, CHANNELS, parse_state_space
 
 _TOP_KEYS = ("name", "reference", "state_space", "trim", "actuators")
 _TRIM_KEYS = ("U0_m_s", "W0_m_s", "theta0_deg", "phi0_deg", "rho_kg_m3")
@@ -55,8 +57,10 @@ def parse_state_space_aircraft(path: Path, data: Mapping[str, Any]) -> Aircraft:
             rate_limit_rad_s=math.radians(reader.positive(one, prefix, "rate_limit_dps")),
         )
     actuators: dict[str, ActuatorSpec] = {}
-    for channel in CHANNELS:
+    for channel in ALL_CHANNELS:
         index = model.channel_inputs.get(channel)
+        if index is None and channel not in CHANNELS:
+            continue  # the collective is optional: no actuator, no fourth channel
         if index is None:
             raise reader.fail(
                 "state_space.channels",

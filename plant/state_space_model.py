@@ -11,13 +11,15 @@ its states with the bench's own names, in SI (m/s, rad, rad/s), and its inputs f
     inputs = ["collective", "long_cyclic", "lat_cyclic", "pedal"]
     A = [[...], ...]     # n x n
     B = [[...], ...]     # n x m, per unit of each input (rad of blade angle)
-    channels = { eta = "long_cyclic", xi = "lat_cyclic", zeta = "pedal" }   # optional
+    channels = { eta = "long_cyclic", xi = "lat_cyclic", zeta = "pedal", collective = "collective" }
     [trim]               # U0_m_s (0 in hover), W0_m_s, theta0_deg, phi0_deg, rho_kg_m3
     [actuators.<input>]  # tau_s, limit_deg, rate_limit_dps for every input
 
 The bench's three command channels (``eta``, ``xi``, ``zeta``: nose-up, roll right, yaw
 right) drive the inputs named in ``channels``; by default ``long_cyclic``, ``lat_cyclic`` and
-``pedal`` when the model has them. An input no channel drives is held at trim. Loading is
+``pedal`` when the model has them. A fourth, optional channel ``collective`` (up: more blade
+angle) drives the input it names, by default ``collective`` when the model has it; it is the
+only channel a file may leave undriven. An input no channel drives is held at trim. Loading is
 strict: a ragged or wrongly shaped matrix, an unknown or repeated state name, a non-finite
 entry or a channel naming no input is an ``AircraftConfigError`` naming the file and key.
 """
@@ -41,9 +43,19 @@ STATE_NAMES = ("u", "v", "w", "p", "q", "r", "phi", "theta", "psi")
 """The state names a state-space file may use (perturbations from trim, SI)."""
 
 CHANNELS = ("eta", "xi", "zeta")
-"""The bench's command channels, in ``plant.state.Surfaces`` order."""
+"""The bench's command channels every aircraft has, in ``plant.state.Surfaces`` order."""
 
-DEFAULT_CHANNEL_INPUTS = {"eta": "long_cyclic", "xi": "lat_cyclic", "zeta": "pedal"}
+COLLECTIVE = "collective"
+"""The optional fourth channel (``Surfaces.collective_rad``), after ``CHANNELS``."""
+
+ALL_CHANNELS = (*CHANNELS, COLLECTIVE)
+
+DEFAULT_CHANNEL_INPUTS = {
+    "eta": "long_cyclic",
+    "xi": "lat_cyclic",
+    "zeta": "pedal",
+    COLLECTIVE: "collective",
+}
 """The input each channel drives when the file has no ``channels`` table and the input exists."""
 
 _STATE_SPACE_KEYS = ("states", "inputs", "A", "B", "channels")
@@ -63,11 +75,18 @@ class StateSpaceModel:
     b: FloatArray
     channel_inputs: Mapping[str, int]
 
+    @property
+    def has_collective(self) -> bool:
+        """Whether the collective channel drives an input."""
+        return COLLECTIVE in self.channel_inputs
+
     def input_matrix_for_channels(self) -> FloatArray:
-        """``B`` restricted to the bench's channels, ``n x 3`` in ``CHANNELS`` order (zero
-        columns for channels that drive no input)."""
-        b = np.zeros((self.a.shape[0], len(CHANNELS)))
-        for column, channel in enumerate(CHANNELS):
+        """``B`` restricted to the bench's channels in ``Surfaces`` order: ``n x 3``, or
+        ``n x 4`` when the collective channel drives an input (zero columns for channels
+        that drive no input)."""
+        channels = ALL_CHANNELS if self.has_collective else CHANNELS
+        b = np.zeros((self.a.shape[0], len(channels)))
+        for column, channel in enumerate(channels):
             index = self.channel_inputs.get(channel)
             if index is not None:
                 b[:, column] = self.b[:, index]
@@ -128,9 +147,9 @@ def _channels(path: Path, table: Mapping[str, Any], inputs: tuple[str, ...]) -> 
     channels: dict[str, int] = {}
     for channel, name in value.items():
         where = f"state_space.channels.{channel}"
-        if channel not in CHANNELS:
+        if channel not in ALL_CHANNELS:
             raise AircraftConfigError(
-                path, where, f"unknown channel (expected one of: {', '.join(CHANNELS)})"
+                path, where, f"unknown channel (expected one of: {', '.join(ALL_CHANNELS)})"
             )
         if not isinstance(name, str) or name not in inputs:
             raise AircraftConfigError(

@@ -1,8 +1,8 @@
 """The plant of a state-space aircraft: its matrices stepped exactly behind the same interface
 as the fixed-wing ``AircraftPlant`` (reset, advance, step, state, x, state_names).
 
-The bench's channels ``[eta, xi, zeta]`` drive the inputs the file maps them to; the other
-inputs (a helicopter's collective, unless mapped) stay at trim. When the model has no
+The bench's channels ``[eta, xi, zeta]`` (and ``collective`` where the file maps it) drive
+the inputs the file maps them to; the other inputs stay at trim. When the model has no
 heading state, ``psi`` is appended, integrated from the linearised Euler kinematics about
 the trim attitude, ``psi' = (sin phi0 q + cos phi0 r) / cos theta0``, so that the AHRS's
 heading follows a yawing model.
@@ -30,8 +30,8 @@ _OUTPUT_STATES = ("u", "v", "w", "p", "q", "r", "phi", "theta", "psi")
 
 
 def state_space_a_b(aircraft: Aircraft) -> tuple[FloatArray, FloatArray, tuple[str, ...]]:
-    """The plant's continuous ``(A, B)`` (inputs ``[eta, xi, zeta]``) and its state names,
-    with ``psi`` appended when the model has none."""
+    """The plant's continuous ``(A, B)`` (inputs ``[eta, xi, zeta]``, then ``collective`` if
+    mapped) and its state names, with ``psi`` appended when the model has none."""
     model = aircraft.state_space
     if model is None:
         raise ModelError(f"{aircraft.name}: not a state-space model")

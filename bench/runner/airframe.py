@@ -1,4 +1,5 @@
-"""The airframe: the plant and its three PCUs, one plant step at a time.
+"""The airframe: the plant and its PCUs (three, four with a collective), one plant step at a
+time.
 
 Shared by the run's rig and the no-SAS shadow, which fly the same aircraft from different
 demands.
@@ -35,16 +36,27 @@ class Airframe:
         self.eta = Actuator(aircraft.actuators["eta"])
         self.xi = Actuator(aircraft.actuators["xi"])
         self.zeta = Actuator(aircraft.actuators["zeta"])
+        spec = aircraft.actuators.get("collective")
+        self.collective = None if spec is None else Actuator(spec)
 
     def step(self, demand: Surfaces) -> None:
         """The PCUs follow ``demand`` for one step, then the plant steps on their positions
         (the truth is then at the end of the step)."""
         dt = self.dt_s
-        positions = Surfaces(
-            self.eta.step(demand.eta_rad, dt),
-            self.xi.step(demand.xi_rad, dt),
-            self.zeta.step(demand.zeta_rad, dt),
-        )
+        collective = self.collective
+        if collective is None:
+            positions = Surfaces(
+                self.eta.step(demand.eta_rad, dt),
+                self.xi.step(demand.xi_rad, dt),
+                self.zeta.step(demand.zeta_rad, dt),
+            )
+        else:
+            positions = Surfaces(
+                self.eta.step(demand.eta_rad, dt),
+                self.xi.step(demand.xi_rad, dt),
+                self.zeta.step(demand.zeta_rad, dt),
+                collective.step(demand.collective_rad, dt),
+            )
         self.plant.advance(dt, positions)
 
     @property
@@ -55,4 +67,7 @@ class Airframe:
     @property
     def surfaces(self) -> Surfaces:
         """The surface positions (PCU outputs), rad."""
-        return Surfaces(self.eta.position_rad, self.xi.position_rad, self.zeta.position_rad)
+        collective = 0.0 if self.collective is None else self.collective.position_rad
+        return Surfaces(
+            self.eta.position_rad, self.xi.position_rad, self.zeta.position_rad, collective
+        )

@@ -47,7 +47,7 @@ def design_model(aircraft: Aircraft, sas: HeliSasConfig) -> DesignModel:
     n = 12
     open_a = np.zeros((n, n))
     open_a[:8, :8] = model.a
-    open_a[:8, 8:11] = model.input_matrix_for_channels()
+    open_a[:8, 8:11] = model.input_matrix_for_channels()[:, :3]  # the collective held at trim
     open_a[8:11, 8:11] = -np.diag(1.0 / tau)
     open_a[11, 11] = -1.0 / sas.pitch.stick_lag_s
     stick_b = np.zeros(n)

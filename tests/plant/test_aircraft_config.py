@@ -23,7 +23,10 @@ def test_shipped_aircraft_load_and_convert_degrees_once() -> None:
     for path in sorted((configs_dir() / "aircraft").glob("*.toml")):
         aircraft = load_aircraft(path)
         assert aircraft.name == path.stem
-        assert set(aircraft.actuators) == {"eta", "xi", "zeta"}
+        # a helicopter (its state-space file maps a collective) has the fourth PCU
+        expected = {"eta", "xi", "zeta"} | ({"collective"} if aircraft.state_space else set())
+        assert set(aircraft.actuators) == expected
+        assert aircraft.has_collective == (aircraft.state_space is not None)
     seed = load_aircraft("combat_seed")
     assert seed.actuators["eta"].limit_rad == pytest.approx(math.radians(25.0))
     assert seed.actuators["eta"].rate_limit_rad_s == pytest.approx(math.radians(60.0))
