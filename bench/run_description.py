@@ -108,7 +108,10 @@ def describe(
     aircraft = load_aircraft(scenario.aircraft, configs_dir() / "aircraft")
     require_actuators(aircraft)
     fcc = load_fcc_config(scenario.fcc, scenario.path, scenario.architecture)
-    id_map = load_id_map(configs_dir() / "can" / ID_MAP_FILE_NAME)
+    # an aircraft without a collective has no collective frame on its buses
+    id_map = load_id_map(configs_dir() / "can" / ID_MAP_FILE_NAME).with_collective(
+        aircraft.has_collective
+    )
     lanes = fcc.redundancy.architecture.lanes
     for index, fault in enumerate(scenario.faults):
         if fault.lane not in lanes:

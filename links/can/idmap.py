@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 import tomllib
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -28,10 +28,18 @@ SI_TO_WIRE: Mapping[str, float] = {
 GROUP_FIELDS: Mapping[str, tuple[str, ...]] = {
     "ahrs": ("p", "q", "r", "ax", "ay", "az", "phi", "theta", "psi", "beta"),
     "surface_positions": ("eta_rad", "xi_rad", "zeta_rad"),
-    "pilot_controls": ("pitch", "roll", "yaw", "throttle"),
-    "surface_commands": ("eta_rad", "xi_rad", "zeta_rad"),
+    "pilot_controls": ("pitch", "roll", "yaw", "throttle", "collective"),
+    "surface_commands": ("eta_rad", "xi_rad", "zeta_rad", "collective_rad"),
 }
-"""The groups the codec knows and the fields each must cover, in the order values are built."""
+"""The groups the codec knows and their fields, in the order values are built."""
+
+COLLECTIVE_FIELDS: Mapping[str, str] = {
+    "pilot_controls": "collective",
+    "surface_commands": "collective_rad",
+}
+"""The optional fields of a helicopter's collective: a group need not cover them, and a run
+whose aircraft has no collective drops their signals (``IdMap.with_collective``), so it
+sends and expects no frame for them."""
 
 SENDERS = ("bench", "fcc")
 MAX_STANDARD_ID = 0x7FF
@@ -119,6 +127,14 @@ class IdMap:
     def group_signals(self, lane: str, group: str) -> tuple[SignalSpec, ...]:
         """Signals of ``group`` on ``lane``'s bus, in ID-map order."""
         return tuple(s for s in self.lane_signals(lane) if s.group == group)
+
+    def with_collective(self, enabled: bool) -> IdMap:
+        """This map, or (``enabled`` False) this map without the collective's signals: what a
+        run of an aircraft without a collective actuator sends and receives."""
+        if enabled:
+            return self
+        signals = tuple(s for s in self.signals if COLLECTIVE_FIELDS.get(s.group) != s.field)
+        return replace(self, signals=signals)
 
     def frame_rates(self, lane: str) -> dict[int, float]:
         """Frames per second of each ID on ``lane``'s bus, from the group rates."""
@@ -312,7 +328,8 @@ def _check_lanes(reader: _Reader, id_map: IdMap) -> None:
             raise reader.error("signals", f"lane {lane}: signal names must be unique")
         for group in id_map.groups:
             covered = {s.field for s in signals if s.group == group}
-            missing = [f for f in GROUP_FIELDS[group] if f not in covered]
+            optional = COLLECTIVE_FIELDS.get(group)
+            missing = [f for f in GROUP_FIELDS[group] if f not in covered and f != optional]
             if covered and missing:
                 raise reader.error(
                     "signals", f"lane {lane}: group {group} lacks field(s) {', '.join(missing)}"

@@ -85,7 +85,7 @@ class _Group:
     ) -> None:
         self.name = name
         self.size = len(fields)
-        self.field_positions = tuple(fields.index(f) for f in GROUP_FIELDS[name])
+        self.field_positions = tuple(fields.index(f) for f in GROUP_FIELDS[name] if f in fields)
         self.stale_after_s = stale_after_s
         self.key_is_service = key_is_service
         self.stamps = [-1] * self.size

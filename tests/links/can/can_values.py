@@ -33,12 +33,13 @@ def random_sample(rng: random.Random, lane: str, seq: int) -> AhrsSample:
 
 
 def random_surfaces(rng: random.Random) -> Surfaces:
-    """Surface positions or commands inside +-40 deg."""
+    """Surface positions or commands inside +-40 deg, a collective's included."""
     limit = math.radians(40.0)
     return Surfaces(
         eta_rad=rng.uniform(-limit, limit),
         xi_rad=rng.uniform(-limit, limit),
         zeta_rad=rng.uniform(-limit, limit),
+        collective_rad=rng.uniform(-limit, limit),
     )
 
 
@@ -56,6 +57,7 @@ def random_pilot(rng: random.Random) -> PilotControls:
         roll=rng.uniform(-1.0, 1.0),
         yaw=rng.uniform(-1.0, 1.0),
         throttle=rng.uniform(0.0, 1.0),
+        collective=rng.uniform(-1.0, 1.0),
     )
 
 

@@ -35,7 +35,7 @@ def test_recorded_bus_reads_back_frame_for_frame(
         while (message := buses.bus("rx").recv(0.0)) is not None:
             received.append(message)
             recorder.record(message)
-    assert len(received) == 40 * 13
+    assert len(received) == 40 * 14  # 10 AHRS frames, 4 commands (the full map's collective)
     for path in recorder.paths:
         back = list(read_log(path))
         assert len(back) == len(received), path

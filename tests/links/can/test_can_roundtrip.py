@@ -106,7 +106,7 @@ def test_commands_positions_and_pilot_round_trip(id_map: IdMap, channel_prefix: 
             got = receiver.latest_command(t + 0.002)
             assert got is not None
             assert got.source_seq == step
-            for name in ("eta_rad", "xi_rad", "zeta_rad"):
+            for name in ("eta_rad", "xi_rad", "zeta_rad", "collective_rad"):
                 _assert_float32_close(getattr(got.surfaces, name), getattr(command.surfaces, name))
             position = receiver.latest_surface_positions(t + 0.002)
             assert position is not None
@@ -114,7 +114,7 @@ def test_commands_positions_and_pilot_round_trip(id_map: IdMap, channel_prefix: 
                 _assert_float32_close(getattr(position, name), getattr(surfaces, name))
             controls = receiver.latest_pilot_controls(t + 0.002)
             assert controls is not None
-            for name in ("pitch", "roll", "yaw", "throttle"):
+            for name in ("pitch", "roll", "yaw", "throttle", "collective"):
                 _assert_float32_close(getattr(controls, name), getattr(pilot, name))
     assert sum(receiver.counters().values()) == 0
     stats = tracker.stats("C")
@@ -154,7 +154,7 @@ def test_foreign_lane_frames_are_rejected_not_delivered(id_map: IdMap) -> None:
     for frame in LaneEncoder(id_map, "B").encode_command(random_command(rng, "B", 0)):
         receiver.feed(frame, 0.0)
     assert receiver.counters()["wrong_node"] == 10
-    assert receiver.counters()["unknown_id"] == 3
+    assert receiver.counters()["unknown_id"] == 4  # lane B's eta, xi, zeta and collective
     assert receiver.latest_ahrs(0.0) is None
 
 
