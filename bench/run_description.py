@@ -21,6 +21,7 @@ from bench.fcc.config import FccConfig, load_fcc_config
 from bench.lanes.channels import lane_bus_config
 from bench.paths import configs_dir
 from bench.scenario.model import LaneHosting, Rates, RunMode, Scenario
+from bench.scenario.pilot_inputs import Axis
 from links.can.bus import BusConfig
 from links.can.idmap import ID_MAP_FILE_NAME, IdMap, load_id_map
 from links.errors import LinkConfigurationError
@@ -113,6 +114,21 @@ def describe(
         aircraft.has_collective
     )
     lanes = fcc.redundancy.architecture.lanes
+    for index, pilot_input in enumerate(scenario.inputs):
+        if pilot_input.axis is Axis.COLLECTIVE and not aircraft.has_collective:
+            raise ScenarioError(
+                scenario.path,
+                f"inputs.{index}.axis",
+                f"{aircraft.name} has no collective actuator (no [actuators] table of a "
+                f"collective channel)",
+            )
+    heli = fcc.laws.helicopter
+    if heli is not None and heli.collective is not None and not aircraft.has_collective:
+        raise ScenarioError(
+            scenario.path,
+            "fcc.laws.helicopter.collective",
+            f"{aircraft.name} has no collective actuator for the collective law to drive",
+        )
     for index, fault in enumerate(scenario.faults):
         if fault.lane not in lanes:
             raise ScenarioError(

@@ -26,6 +26,8 @@ SENSOR_SIGNALS = ("p", "q", "r")
 """Body rates the lanes vote and monitor (rad/s)."""
 
 SURFACE_AXES = ("eta", "xi", "zeta")
+"""The command axes every aircraft has; ``COLLECTIVE_AXES`` adds a helicopter's collective."""
+COLLECTIVE_AXES = (*SURFACE_AXES, "collective")
 
 
 def _invalid(setting: str, problem: str) -> FccConfigError:
@@ -175,12 +177,19 @@ class ControlLawConfig:
     helicopter: HeliSasConfig | None = None
     """The helicopter SAS (``bench.fcc.heli_sas``) flies instead of the dampers when set."""
 
-    def series_authority(self) -> tuple[float, float, float]:
-        """The series actuators' strokes ``(eta, xi, zeta)``, rad: the flying laws' authorities."""
+    def series_authority(self) -> tuple[float, float, float, float]:
+        """The series actuators' strokes ``(eta, xi, zeta, collective)``, rad: the flying
+        laws' authorities (a collective stroke of 0 where no law flies the collective)."""
         if self.helicopter is not None:
             heli = self.helicopter
-            return (heli.pitch.authority_rad, heli.roll.authority_rad, heli.yaw.authority_rad)
-        return (self.pitch.authority_rad, self.roll.authority_rad, self.yaw.authority_rad)
+            collective = 0.0 if heli.collective is None else heli.collective.authority_rad
+            return (
+                heli.pitch.authority_rad,
+                heli.roll.authority_rad,
+                heli.yaw.authority_rad,
+                collective,
+            )
+        return (self.pitch.authority_rad, self.roll.authority_rad, self.yaw.authority_rad, 0.0)
 
 
 def _default_thresholds() -> MappingProxyType[str, float]:

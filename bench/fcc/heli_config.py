@@ -16,6 +16,11 @@ degree) and "rad per rad/s" (seconds, degrees per degree per second). The table:
                                    # stick_gain, stick_lag_s, lag_plane_hz (0: none),
                                    # lead_s, lag_s (phase advance; 0: none), authority_deg
     [fcc.laws.helicopter.yaw]      # rate_gain, lateral_accel_gain (deg per m/s^2), authority_deg
+    [fcc.laws.helicopter.collective]   # nz_gain (deg of collective per g), lag_s,
+                                       # authority_deg; no table: no collective law
+
+The collective law flies only on an aircraft with a collective channel; its authority is the
+collective series actuator's stroke.
 """
 
 from __future__ import annotations
@@ -83,12 +88,24 @@ class HeliYawConfig:
 
 
 @dataclass(frozen=True, slots=True)
+class HeliCollectiveConfig:
+    """Normal acceleration through a lag onto the collective: ``sas = -K lag(nz - nz_datum)``
+    (``nz_gain_rad_per_g`` is K), resisting heave accelerations."""
+
+    nz_gain_rad_per_g: float = 10.0 * _DEG
+    lag_s: float = 0.5
+    authority_rad: float = 2.0 * _DEG
+
+
+@dataclass(frozen=True, slots=True)
 class HeliSasConfig:
     """The helicopter SAS of one lane; ``notches`` lists every rotor-harmonic notch."""
 
     pitch: HeliPitchConfig = field(default_factory=HeliPitchConfig)
     roll: HeliRollConfig = field(default_factory=HeliRollConfig)
     yaw: HeliYawConfig = field(default_factory=HeliYawConfig)
+    collective: HeliCollectiveConfig | None = None
+    """The collective law, when the scenario has one."""
     notches: tuple[NotchConfig, ...] = ()
     lag_plane_notch: NotchConfig | None = None
     crossover_hz: float = 0.5
@@ -108,8 +125,15 @@ def heli_sas_config(table: TomlTable) -> HeliSasConfig:
     crossover_hz = table.number("crossover_hz", 0.5, positive=True)
     notches = tuple(NotchConfig(2.0 * math.pi * f, width, depth) for f in harmonics)
 
-    def deg(t: TomlTable, key: str, default_rad: float, *, positive: bool = False) -> float:
-        return t.number(key, default_rad / _DEG, positive=positive) * _DEG
+    def deg(
+        t: TomlTable,
+        key: str,
+        default_rad: float,
+        *,
+        positive: bool = False,
+        minimum: float | None = None,
+    ) -> float:
+        return t.number(key, default_rad / _DEG, positive=positive, minimum=minimum) * _DEG
 
     p, pd = table.table("pitch"), HeliPitchConfig()
     pitch = HeliPitchConfig(
@@ -146,8 +170,17 @@ def heli_sas_config(table: TomlTable) -> HeliSasConfig:
         authority_rad=deg(y, "authority_deg", yd.authority_rad, positive=True),
     )
     y.finish()
+    collective = None
+    if table.has("collective"):
+        c, cd = table.table("collective"), HeliCollectiveConfig()
+        collective = HeliCollectiveConfig(
+            nz_gain_rad_per_g=deg(c, "nz_gain", cd.nz_gain_rad_per_g, minimum=0.0),
+            lag_s=c.number("lag_s", cd.lag_s, positive=True),
+            authority_rad=deg(c, "authority_deg", cd.authority_rad, positive=True),
+        )
+        c.finish()
     table.finish()
     lag_plane = NotchConfig(roll.lag_plane_rad_s, width, depth) if lag_plane_hz > 0.0 else None
     if not enabled:
         notches, lag_plane = (), None
-    return HeliSasConfig(pitch, roll, yaw, notches, lag_plane, crossover_hz, harmonics)
+    return HeliSasConfig(pitch, roll, yaw, collective, notches, lag_plane, crossover_hz, harmonics)

@@ -1,8 +1,9 @@
 """Frequency responses of the helicopter SAS's filters as discretised at the FCC rate.
 
-For each signal path (``theta``, ``q``, ``phi``, ``p``, ``r`` through their notches, and the
-roll phase advance when there is one): gain (dB) and phase (deg) at every rotor harmonic,
-at the lag-plane resonance and at the SAS crossover, for the run's summary and report.
+For each signal path (``theta``, ``q``, ``phi``, ``p``, ``r`` through their notches, the
+roll phase advance and the collective law's normal-acceleration lag ``nz`` when there are):
+gain (dB) and phase (deg) at every rotor harmonic, at the lag-plane resonance and at the SAS
+crossover, for the run's summary and report.
 """
 
 from __future__ import annotations

@@ -13,6 +13,12 @@ Series, limited-authority: each axis adds a clipped SAS part to the pilot's cycl
   through the harmonic notches and a lag-plane notch; an optional phase advance follows;
   authority about 2 deg of blade angle.
 * yaw: ``sas = -(K_r r_n + K_ay a_y)``.
+* collective (when configured): ``sas = -K_nz lag(nz - nz_datum)``, the normal acceleration
+  (g) through a first-order lag: a heave acceleration is opposed by the collective, the lag
+  keeps rotor-harmonic and sensor noise off the collective actuator. ``nz_datum`` is the
+  1 g of the attitude at engagement, ``cos theta cos phi`` (one noisy accelerometer sample
+  as the datum would be a standing collective offset, and the aircraft would drift off in
+  heave). Without a collective law the collective is the pilot's.
 
 The attitude signals are the lane's voted ones (mid-value of three, average of two).
 """
@@ -22,7 +28,7 @@ from __future__ import annotations
 import math
 
 from bench.fcc.filters import notch_filter
-from bench.fcc.heli_config import HeliSasConfig
+from bench.fcc.heli_config import HeliCollectiveConfig, HeliSasConfig
 from bench.fcc.heli_filters import ScalarFilter, first_order_lag, phase_advance, washout
 from bench.fcc.laws import LawsOutput, _limited
 from plant.state import Surfaces
@@ -66,10 +72,16 @@ class HelicopterSas:
         self._advance = None
         if roll.lead_s > 0.0:
             self._advance = ScalarFilter(phase_advance(roll.lead_s, roll.lag_s, dt_s))
+        law = config.collective
+        self._collective: tuple[HeliCollectiveConfig, ScalarFilter] | None = None
+        if law is not None:
+            self._collective = (law, ScalarFilter(first_order_lag(law.lag_s, dt_s)))
         self._datum: tuple[float, float] | None = None
+        self._nz_datum = 1.0
 
     def _engage(self, theta: float, phi: float) -> tuple[float, float]:
-        """First step: the attitude datum, and every filter at rest on its input."""
+        """First step: the attitude and normal-acceleration datums, and every filter at rest
+        on its input."""
         for chain, value in (
             (self._theta_n, theta),
             (self._phi_n, phi),
@@ -80,6 +92,7 @@ class HelicopterSas:
             for f in chain:
                 f.reset(value)
         self._datum = (theta, phi)
+        self._nz_datum = math.cos(theta) * math.cos(phi)
         return self._datum
 
     def update(
@@ -89,8 +102,10 @@ class HelicopterSas:
         phi: float,
         ay: float,
         pilot: Surfaces,
+        nz_g: float = 1.0,
     ) -> LawsOutput:
-        """One FCC step: voted ``(p, q, r)`` rad/s, attitudes rad, ``a_y`` m/s^2, pilot input."""
+        """One FCC step: voted ``(p, q, r)`` rad/s, attitudes rad, ``a_y`` m/s^2, pilot input,
+        voted normal load factor ``nz_g`` (g; only the collective law reads it)."""
         p, q, r = rates
         datum = self._datum or self._engage(theta, phi)
         pitch, roll, yaw = self.config.pitch, self.config.roll, self.config.yaw
@@ -115,10 +130,22 @@ class HelicopterSas:
         eta, eta_c, eta_hit = _limited(pilot.eta_rad, eta_sas, pitch.authority_rad)
         xi, xi_c, xi_hit = _limited(pilot.xi_rad, xi_sas, roll.authority_rad)
         zeta, zeta_c, zeta_hit = _limited(pilot.zeta_rad, zeta_sas, yaw.authority_rad)
-        hits = (("eta", eta_hit), ("xi", xi_hit), ("zeta", zeta_hit))
+        collective, collective_c, collective_hit = pilot.collective_rad, 0.0, False
+        if self._collective is not None:
+            law, nz_lag = self._collective
+            collective_sas = -law.nz_gain_rad_per_g * nz_lag.update(nz_g - self._nz_datum)
+            collective, collective_c, collective_hit = _limited(
+                pilot.collective_rad, collective_sas, law.authority_rad
+            )
+        hits = (
+            ("eta", eta_hit),
+            ("xi", xi_hit),
+            ("zeta", zeta_hit),
+            ("collective", collective_hit),
+        )
         return LawsOutput(
-            Surfaces(eta, xi, zeta),
-            Surfaces(eta_c, xi_c, zeta_c),
+            Surfaces(eta, xi, zeta, collective),
+            Surfaces(eta_c, xi_c, zeta_c, collective_c),
             frozenset(axis for axis, hit in hits if hit),
             pitch.rate_gain_s,
         )
@@ -134,4 +161,6 @@ class HelicopterSas:
         }
         if self._advance is not None:
             chains["roll_advance"] = [self._advance]
+        if self._collective is not None:
+            chains["nz"] = [self._collective[1]]
         return chains

@@ -49,7 +49,7 @@ class FccLane:
             from bench.fcc.heli_sas import HelicopterSas
 
             self.helicopter = HelicopterSas(config.laws.helicopter, dt_s)
-        self._last_attitude = (0.0, 0.0, 0.0)
+        self._last_attitude = (0.0, 0.0, 0.0, 1.0)
         self.monitor = SensorMonitor(self.group, config.redundancy.monitor)
         self._last_own_seq = -1
 
@@ -89,16 +89,18 @@ class FccLane:
             healthy = tuple(lane for lane in self.group if lane not in report.failed)
             attitude = _voted_attitude(healthy, samples) or self._last_attitude
             self._last_attitude = attitude
-            laws = self.helicopter.update((p, q, r), *attitude, pilot)
+            theta, phi, ay, nz_g = attitude
+            laws = self.helicopter.update((p, q, r), theta, phi, ay, pilot, nz_g)
         command = SurfaceCommand(self.name, self._last_own_seq, t_s, laws.surfaces)
         return LaneOutput(self.name, command, votes, report, laws)
 
 
 def _voted_attitude(
     group: tuple[str, ...], samples: Mapping[str, AhrsSample | None]
-) -> tuple[float, float, float] | None:
-    """``theta, phi, a_y`` of the samples of ``group`` (the lanes' sensors not isolated), voted
-    as the rates are (mid-value of three, average of two); None when none came this step."""
+) -> tuple[float, float, float, float] | None:
+    """``theta, phi, a_y, nz`` of the samples of ``group`` (the lanes' sensors not isolated),
+    voted as the rates are (mid-value of three, average of two); None when none came this
+    step."""
     present = [s for lane in group if (s := samples.get(lane)) is not None]
     if not present:
         return None
@@ -106,4 +108,5 @@ def _voted_attitude(
         voted_value([s.theta for s in present]),
         voted_value([s.phi for s in present]),
         voted_value([s.ay for s in present]),
+        voted_value([s.nz_g for s in present]),
     )

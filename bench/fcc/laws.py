@@ -163,7 +163,7 @@ class ControlLaws:
             hits = (("eta", eta_saturated), ("xi", xi_saturated), ("zeta", zeta_saturated))
             saturated = frozenset(axis for axis, hit in hits if hit)
         return LawsOutput(
-            Surfaces(eta, xi, zeta),
+            Surfaces(eta, xi, zeta, pilot.collective_rad),  # the dampers fly no collective
             Surfaces(eta_sas, xi_sas, zeta_sas),
             saturated,
             self.pitch.gain_s,

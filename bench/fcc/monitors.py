@@ -18,7 +18,13 @@ from collections.abc import Set as AbstractSet
 from dataclasses import dataclass
 from operator import attrgetter
 
-from bench.fcc.config import SENSOR_SIGNALS, SURFACE_AXES, MonitorConfig, OutputMonitorConfig
+from bench.fcc.config import (
+    COLLECTIVE_AXES,
+    SENSOR_SIGNALS,
+    SURFACE_AXES,
+    MonitorConfig,
+    OutputMonitorConfig,
+)
 from bench.fcc.voting import VoteResult, usable, vote_result, voted_value
 from plant.state import Surfaces
 
@@ -247,8 +253,9 @@ class SensorMonitor:
         return votes, core.report(suspects, failures)
 
 
-_READ_AXIS = tuple((axis, attrgetter(f"{axis}_rad")) for axis in SURFACE_AXES)
-"""Each compared axis with the getter of its angle from a ``Surfaces``."""
+def _read_axes(axes: tuple[str, ...]) -> tuple[tuple[str, attrgetter[float]], ...]:
+    """Each compared axis with the getter of its angle from a ``Surfaces``."""
+    return tuple((axis, attrgetter(f"{axis}_rad")) for axis in axes)
 
 
 class OutputMonitor:
@@ -262,14 +269,25 @@ class OutputMonitor:
     discretised exactly for each step; a measured surface that departs from it by more than
     ``actuator_threshold_rad`` for ``persistence`` steps is a confirmed disagreement of the
     actuator (it cannot be pinned on one lane).
+
+    With ``collective=True`` the collective axis is compared and modelled like the others.
     """
 
-    def __init__(self, groups: Iterable[Iterable[str]], config: OutputMonitorConfig) -> None:
+    def __init__(
+        self,
+        groups: Iterable[Iterable[str]],
+        config: OutputMonitorConfig,
+        *,
+        collective: bool = False,
+    ) -> None:
         self.config = config
-        thresholds = dict.fromkeys(SURFACE_AXES, config.command_threshold_rad)
+        self.axes = COLLECTIVE_AXES if collective else SURFACE_AXES
+        self._collective = collective
+        self._read_axis = _read_axes(self.axes)
+        thresholds = dict.fromkeys(self.axes, config.command_threshold_rad)
         self._groups = [_CrossCompare(group, config.persistence, thresholds) for group in groups]
         self._quiet: MonitorReport | None = None  # the report of a step without any verdict
-        self._model: tuple[float, float, float] | None = None  # (eta, xi, zeta) rad
+        self._model: tuple[float, ...] | None = None  # (eta, xi, zeta[, collective]) rad
         self._actuator_count = 0
 
     def exclude(self, lanes: Iterable[str]) -> None:
@@ -286,7 +304,7 @@ class OutputMonitor:
         disagreements: list[Disagreement] = []
         for group in self._groups:
             group.begin()
-            for axis, read in _READ_AXIS:
+            for axis, read in self._read_axis:
                 values: dict[str, float | None] = {
                     lane: None if (command := commands.get(lane)) is None else read(command)
                     for lane in group.active
@@ -318,10 +336,13 @@ class OutputMonitor:
 
         Call once per step with that step's measured surface and the demand computed in it.
         """
-        now = (measured.eta_rad, measured.xi_rad, measured.zeta_rad)
+        now: tuple[float, ...] = (measured.eta_rad, measured.xi_rad, measured.zeta_rad)
+        collective = self._collective
+        if collective:
+            now = (*now, measured.collective_rad)
         model = now if self._model is None else self._model
         worst_axis, worst = "", 0.0
-        for axis, value, modelled in zip(SURFACE_AXES, now, model, strict=True):
+        for axis, value, modelled in zip(self.axes, now, model, strict=True):
             error = abs(value - modelled)
             if error > worst:
                 worst_axis, worst = axis, error
@@ -330,12 +351,14 @@ class OutputMonitor:
         )
         tau = self.config.actuator_tau_s
         blend = 1.0 if tau == 0.0 else -math.expm1(-dt_s / tau)
-        eta, xi, zeta = model
+        eta, xi, zeta = model[:3]
         self._model = (
             eta + blend * (demand.eta_rad - eta),
             xi + blend * (demand.xi_rad - xi),
             zeta + blend * (demand.zeta_rad - zeta),
         )
+        if collective:
+            self._model += (model[3] + blend * (demand.collective_rad - model[3]),)
         if self._actuator_count >= self.config.persistence:
             return Disagreement(
                 (),

@@ -58,15 +58,26 @@ class RedundancyManager:
     """Runs the output monitors and the lane state machine and drives the mechanism.
 
     ``authority`` is the optional stroke of the series actuators passed to the mechanism.
-    ``history`` keeps every event of the run in order.
+    ``collective``: the aircraft has a collective channel, voted, monitored and summed like
+    the surfaces. ``history`` keeps every event of the run in order.
     """
 
-    def __init__(self, config: RedundancyConfig, authority: Surfaces | None = None) -> None:
+    def __init__(
+        self,
+        config: RedundancyConfig,
+        authority: Surfaces | None = None,
+        *,
+        collective: bool = False,
+    ) -> None:
         self.config = config
         self.architecture: Architecture = config.architecture
-        self.mechanism = LaneMechanism(self.architecture.lane_sum, config.fade_s, authority)
+        self.mechanism = LaneMechanism(
+            self.architecture.lane_sum, config.fade_s, authority, collective=collective
+        )
         self.lanes = LaneStateMachine(self.architecture.lanes)
-        self.output_monitor = OutputMonitor(self.architecture.groups, config.output_monitor)
+        self.output_monitor = OutputMonitor(
+            self.architecture.groups, config.output_monitor, collective=collective
+        )
         # the unfailed lanes when the output monitor was last told which ones to drop
         self._compared = self.lanes.unfailed()
         self.history: list[FccEvent] = []
@@ -235,7 +246,12 @@ class RedundancyManager:
 
 
 def _minus(a: Surfaces, b: Surfaces) -> Surfaces:
-    return Surfaces(a.eta_rad - b.eta_rad, a.xi_rad - b.xi_rad, a.zeta_rad - b.zeta_rad)
+    return Surfaces(
+        a.eta_rad - b.eta_rad,
+        a.xi_rad - b.xi_rad,
+        a.zeta_rad - b.zeta_rad,
+        a.collective_rad - b.collective_rad,
+    )
 
 
 def _first_per_lane(failures: list[Failure]) -> list[Failure]:

@@ -124,7 +124,11 @@ class BenchRig:
             raise
         self.fcc_lanes: dict[str, InlineFccLane] = dict(self._fcc.inline)
         authority = Surfaces(*description.fcc.laws.series_authority())
-        self.manager = RedundancyManager(description.fcc.redundancy, authority)
+        self.manager = RedundancyManager(
+            description.fcc.redundancy,
+            authority,
+            collective=description.aircraft.has_collective,
+        )
         self.transient_meter = TransientMeter(
             description.fcc.transients, reference=transient_reference
         )

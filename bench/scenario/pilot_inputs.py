@@ -20,6 +20,8 @@ class Axis(StrEnum):
     PITCH = "pitch"
     ROLL = "roll"
     YAW = "yaw"
+    COLLECTIVE = "collective"
+    """A helicopter's collective lever (an aircraft with a collective actuator only)."""
 
 
 class WaveformKind(StrEnum):
@@ -73,13 +75,15 @@ class PilotInput:
 
 def pilot_surfaces(inputs: Sequence[PilotInput], t_s: float) -> Surfaces:
     """Sum every input on each axis into the pilot's surface demand at ``t_s``."""
-    eta = xi = zeta = 0.0
+    eta = xi = zeta = collective = 0.0
     for pilot_input in inputs:
         value = pilot_input.value(t_s)
         if pilot_input.axis is Axis.PITCH:
             eta += value
         elif pilot_input.axis is Axis.ROLL:
             xi += value
-        else:
+        elif pilot_input.axis is Axis.YAW:
             zeta += value
-    return Surfaces(eta_rad=eta, xi_rad=xi, zeta_rad=zeta)
+        else:
+            collective += value
+    return Surfaces(eta_rad=eta, xi_rad=xi, zeta_rad=zeta, collective_rad=collective)
