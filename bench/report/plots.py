@@ -36,11 +36,16 @@ MAX_TRANSIENT_PANELS = 6
 MAX_LATENCY_PANELS = 8
 TRANSIENT_BEFORE_S = 0.5
 TRANSIENT_AFTER_S = 2.0
-LONGITUDINAL = ("q_dps", "theta_deg", "alpha_deg", "nz_g")
+LONGITUDINAL = ("q_dps", "theta_deg", "alpha_deg", "nz_g", "w_mps")
 LATERAL = ("p_dps", "r_dps", "phi_deg", "beta_deg")
-SURFACES = (("eta_deg", "eta_cmd_deg"), ("xi_deg", "xi_cmd_deg"), ("zeta_deg", "zeta_cmd_deg"))
+SURFACES = (
+    ("eta_deg", "eta_cmd_deg"),
+    ("xi_deg", "xi_cmd_deg"),
+    ("zeta_deg", "zeta_cmd_deg"),
+    ("collective_deg", "collective_cmd_deg"),  # recorded for an aircraft with a collective
+)
 RATES = ("q_dps", "p_dps", "r_dps")
-_UNITS = {"dps": "deg/s", "deg": "deg", "g": "g"}
+_UNITS = {"dps": "deg/s", "deg": "deg", "g": "g", "mps": "m/s"}
 _EVENT_COLOURS = ("tab:red", "tab:orange", "tab:purple", "tab:brown", "tab:pink", "tab:olive")
 
 

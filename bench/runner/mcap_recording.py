@@ -33,7 +33,11 @@ def start_recording(
         live = (scenario.foxglove.host, scenario.foxglove.port)
     if not record and live is None:
         return None
-    columns = SignalRow(description.lanes, with_nosas=scenario.compare_without_sas).columns
+    columns = SignalRow(
+        description.lanes,
+        with_nosas=scenario.compare_without_sas,
+        collective=description.aircraft.has_collective,
+    ).columns
     setup = WriterSetup(
         lanes=description.lanes,
         columns=columns,

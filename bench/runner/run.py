@@ -183,7 +183,11 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
         shadow = _shadow(rig, duration_s)
         if shadow is not None:
             stack.callback(shadow.close)
-        row = SignalRow(rig.lanes, with_nosas=shadow is not None)
+        row = SignalRow(
+            rig.lanes,
+            with_nosas=shadow is not None,
+            collective=rig.description.aircraft.has_collective,
+        )
         recorder = RunRecorder(folder, row.columns, mirror=recording)
         stack.callback(recorder.close)
         verdict_override: str | None = "interrupted" if replay_stopped else None
@@ -357,7 +361,9 @@ def _warm_up(description: RunDescription, stop: StopRequest) -> tuple[int, Timin
             sink.bind(("127.0.0.1", 0))
             vehicle = VehicleLink(rig, f"udpout:127.0.0.1:{sink.getsockname()[1]}", None)
             stack.callback(vehicle.close)
-        row = SignalRow(rig.lanes, with_nosas=False)  # the shadow is not the run's process
+        row = SignalRow(  # the shadow is not the run's process
+            rig.lanes, with_nosas=False, collective=rig.description.aircraft.has_collective
+        )
         folder = RunFolder.create(scenario.name, out=Path(tmp) / "run")
         recorder = RunRecorder(folder, row.columns)
         stack.callback(recorder.close)

@@ -34,13 +34,24 @@ class RowSnapshot:
     votes: dict[str, float | None]
 
 
-class SignalRow:
-    """Builds rows in a fixed column order for a rig's lanes."""
+COLLECTIVE_COLUMNS = ("collective_deg", "collective_cmd_deg", "w_mps")
+"""Recorded only for an aircraft with a collective: its position and demand, and the heave
+velocity (body ``w`` perturbation, m/s, down positive) the collective law acts on."""
 
-    def __init__(self, lanes: tuple[str, ...], *, with_nosas: bool) -> None:
+
+class SignalRow:
+    """Builds rows in a fixed column order for a rig's lanes (``collective``: the aircraft
+    has one, and ``COLLECTIVE_COLUMNS`` follow ``sas_engaged``)."""
+
+    def __init__(
+        self, lanes: tuple[str, ...], *, with_nosas: bool, collective: bool = False
+    ) -> None:
         self.lanes = lanes
         self.with_nosas = with_nosas
+        self.collective = collective
         columns = [*REQUIRED_SIGNAL_COLUMNS, "xi_cmd_deg", "zeta_cmd_deg", "sas_engaged"]
+        if collective:
+            columns.extend(COLLECTIVE_COLUMNS)
         for stem, _field in VOTED_SIGNALS:
             columns.extend(voted_columns(stem, lanes))
         if with_nosas:
@@ -77,6 +88,10 @@ class SignalRow:
         named["xi_cmd_deg"] = deg(demand.xi_rad)
         named["zeta_cmd_deg"] = deg(demand.zeta_rad)
         named["sas_engaged"] = 1.0 if snapshot.sas_engaged else 0.0
+        if self.collective:
+            named["collective_deg"] = deg(state.surfaces.collective_rad)
+            named["collective_cmd_deg"] = deg(demand.collective_rad)
+            named["w_mps"] = state.w
         votes = snapshot.votes
         samples = snapshot.samples
         for field, lane_keys, voted_key in self._vote_keys:
