@@ -31,6 +31,7 @@ from links.mavlink import (
     VehicleSnapshot,
     VehicleTelemetry,
 )
+from links.mavlink.vehicle_messages import ServoChannel, ServoOutputMap
 from plant.ahrs import SensorFault
 
 _FAILURE_SIGNALS = {
@@ -70,7 +71,14 @@ class VehicleLink:
                 for name, value in self._laws.parameters().items()
             ]
         )
-        config = TelemetryConfig(url=url, lane_names=rig.lanes, tlog_path=tlog_path)
+        aircraft = rig.description.aircraft
+        collective = aircraft.actuators.get("collective")
+        servo_map = ServoOutputMap(  # a helicopter's collective on servo 3, full scale its PCU's
+            collective=None if collective is None else ServoChannel(3, collective.limit_rad)
+        )
+        config = TelemetryConfig(
+            url=url, lane_names=rig.lanes, servo_map=servo_map, tlog_path=tlog_path
+        )
         self.telemetry = VehicleTelemetry(config, self.parameters, self._decide)
         self.injected: list[FailureInjectionRequest] = []
 

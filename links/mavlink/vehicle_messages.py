@@ -45,20 +45,25 @@ class ServoChannel:
 @dataclass(frozen=True, slots=True)
 class ServoOutputMap:
     """Surface-to-servo map; the default follows the fixed-wing habit 1 aileron, 2 elevator,
-    4 rudder."""
+    4 rudder. ``collective`` (a helicopter's, on the throttle's servo 3 by habit) is shown
+    only when given."""
 
     xi: ServoChannel = ServoChannel(1, math.radians(20.0))
     eta: ServoChannel = ServoChannel(2, math.radians(20.0))
     zeta: ServoChannel = ServoChannel(4, math.radians(30.0))
+    collective: ServoChannel | None = None
 
     def pwm(self, surfaces: Surfaces) -> list[int]:
         """Eight servo values in µs (0 for unused servos)."""
         out = [0] * 8
-        for channel, value in (
+        shown = [
             (self.xi, surfaces.xi_rad),
             (self.eta, surfaces.eta_rad),
             (self.zeta, surfaces.zeta_rad),
-        ):
+        ]
+        if self.collective is not None:
+            shown.append((self.collective, surfaces.collective_rad))
+        for channel, value in shown:
             ratio = value / channel.full_scale_rad if math.isfinite(value) else 0.0
             out[channel.servo - 1] = round(1500 + 500 * max(-1.0, min(1.0, ratio)))
         return out
