@@ -122,3 +122,91 @@ def zeta_of(eigenvalue: complex) -> float:
 
 def degrees(value: float) -> float:
     return math.degrees(value)
+
+
+GRAVITY = 9.80665
+
+
+def collective_design_model(aircraft: Aircraft, sas: HeliSasConfig) -> DesignModel:
+    """The hover SAS of :func:`design_model` with the collective channel (its PCU) and the
+    collective law: states plant (8), PCUs (4), pitch stick lag (1), normal-acceleration lag
+    (1). ``nz - nz0`` is the specific force's first-order change, ``-w'/g`` plus the gravity
+    component's ``-sin th0 cos ph0 theta' - cos th0 sin ph0 phi'`` (hover, ``U0 = 0``); without
+    a collective law the lag state is fed but not fed back."""
+    model = aircraft.state_space
+    assert model is not None
+    index = {name: i for i, name in enumerate(model.states)}
+    channels = ("eta", "xi", "zeta", "collective")
+    tau = np.array([aircraft.actuators[c].tau_s for c in channels])
+    n = 14
+    b = model.input_matrix_for_channels()
+    open_a = np.zeros((n, n))
+    open_a[:8, :8] = model.a
+    open_a[:8, 8:12] = b
+    open_a[8:12, 8:12] = -np.diag(1.0 / tau)
+    open_a[12, 12] = -1.0 / sas.pitch.stick_lag_s
+    th0, ph0 = aircraft.trim.theta0_rad, aircraft.trim.phi0_rad
+    nz = np.zeros(n)  # nz - nz0 as a row over the states
+    nz[:8] = -model.a[index["w"]] / GRAVITY
+    nz[8:12] = -b[index["w"]] / GRAVITY
+    nz[index["theta"]] -= math.sin(th0) * math.cos(ph0)
+    nz[index["phi"]] -= math.cos(th0) * math.sin(ph0)
+    law = sas.collective
+    lag_s = 1.0 if law is None else law.lag_s
+    open_a[13] = nz / lag_s
+    open_a[13, 13] -= 1.0 / lag_s
+    stick_b = np.zeros(n)
+    stick_b[12] = sas.pitch.stick_gain / sas.pitch.stick_lag_s
+    k = np.zeros((4, n))
+    k[0, index["theta"]] = sas.pitch.attitude_gain
+    k[0, index["q"]] = sas.pitch.rate_gain_s
+    k[0, 12] = -sas.pitch.attitude_gain
+    k[1, index["phi"]] = sas.roll.attitude_gain
+    k[1, index["p"]] = sas.roll.rate_gain_s
+    k[2, index["r"]] = sas.yaw.rate_gain_s
+    if law is not None:
+        k[3, 13] = law.nz_gain_rad_per_g
+    pcu_in = np.zeros((n, 4))
+    pcu_in[8:12, :] = np.diag(1.0 / tau)
+    return DesignModel(open_a, pcu_in, stick_b, k)
+
+
+def simulated_collective_doublet(
+    design: DesignModel,
+    w_index: int,
+    doublet: tuple[float, float, float],
+    duration_s: float,
+) -> tuple[FloatArray, FloatArray]:
+    """Times and heave velocity (state ``w_index``, 100 Hz rows) of the collective design
+    loop flown through a collective doublet ``(start_s, half_s, amplitude_rad)`` as the bench
+    flies it (plant exact over 1 ms, SAS sampled at 200 Hz, demand applied 4 ms after the
+    sample)."""
+    start_s, half_s, amplitude_rad = doublet
+    dt, fcc_every, delay = 0.001, 5, 4
+    n = design.open_a.shape[0]
+    aug = np.zeros((n + 4, n + 4))
+    aug[:n, :n] = design.open_a
+    aug[:n, n:] = design.pcu_in
+    step = expm(aug * dt)
+    ad, bd = step[:n, :n], step[:n, n:]
+    t = np.arange(round(duration_s / dt)) * dt
+    x = np.zeros(n)
+    demand = np.zeros(4)
+    pending: list[tuple[int, FloatArray]] = []
+    w = np.zeros(t.size)
+    for k, tk in enumerate(t):
+        pilot = 0.0
+        if start_s <= tk < start_s + half_s:
+            pilot = amplitude_rad
+        elif start_s + half_s <= tk < start_s + 2 * half_s:
+            pilot = -amplitude_rad
+        if k % fcc_every == 0:
+            command = -(design.k @ x)
+            command[3] += pilot
+            pending.append((k + delay, command))
+        while pending and pending[0][0] <= k:
+            demand = pending.pop(0)[1]
+        x = ad @ x + bd @ demand
+        w[k] = x[w_index]
+    rows = slice(9, None, 10)  # the row at t = 0.01, 0.02, ... as the recorder takes them
+    return np.asarray(t[rows] + dt, dtype=np.float64), w[rows]

@@ -75,3 +75,27 @@ def test_a_bad_endpoint_on_the_command_line_exits_2_naming_the_option(
     assert done.returncode == 2, done.stderr
     assert f"hilbench run: error: {option}:" in done.stderr and value in done.stderr
     assert not (tmp_path / "r").exists()  # refused before the run folder was made
+
+
+def test_a_collective_on_an_aircraft_without_one_is_refused_naming_the_key(
+    tmp_path: Path,
+) -> None:
+    step = '[[inputs]]\naxis = "collective"\nkind = "step"\nstart_s = 1.0\namplitude_deg = 1.0\n'
+    path = _with(tmp_path, step)
+    scenario = load_scenario(path)
+    index = [i.axis.value for i in scenario.inputs].index("collective")
+    with pytest.raises(ScenarioError, match="no collective actuator") as refused:
+        describe(scenario)
+    assert refused.value.key == f"inputs.{index}.axis"
+    law = _with(tmp_path, "[fcc.laws.helicopter.collective]\nnz_gain = 10.0\n")
+    with pytest.raises(ScenarioError) as refused:
+        describe(load_scenario(law))
+    assert refused.value.key == "fcc.laws.helicopter.collective"
+
+
+def test_only_an_aircraft_with_a_collective_puts_it_on_the_bus() -> None:
+    fixed_wing = describe(load_scenario("triplex_pitch_sas")).id_map
+    helicopter = describe(load_scenario("heli_hover_collective")).id_map
+    collective_ids = {203, 213, 223, 404}
+    assert not collective_ids & {s.can_id for s in fixed_wing.signals}
+    assert collective_ids <= {s.can_id for s in helicopter.signals}

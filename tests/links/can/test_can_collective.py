@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 import random
 import struct
+from typing import Any
 
 import pytest
 from can_values import random_command, random_pilot
@@ -62,7 +63,7 @@ def test_without_a_collective_no_frame_goes_out_and_one_arriving_is_refused(
 
 
 def test_the_collective_signals_are_optional_but_a_surface_is_not(id_map: IdMap) -> None:
-    raw = {
+    raw: dict[str, Any] = {
         "bus": {"interface": "virtual", "bitrate": 1_000_000, "channels": {"A": "a"}},
         "lanes": {"A": {"bench_node_id": 1, "fcc_node_id": 11}},
         "groups": {"surface_commands": {"sender": "fcc", "rate_hz": 200.0, "stale_after_s": 0.1}},
