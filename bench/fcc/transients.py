@@ -2,8 +2,8 @@
 
 For every failure or disengage event the meter takes the last observed aircraft state before
 the event as the baseline, then the peak absolute change over ``window_s`` after it of the
-surface angles (the largest of the three), the body rates and the normal load factor, and
-compares each with its limit.
+surface angles (the largest of the three, or four with a collective), the body rates and the
+normal load factor, and compares each with its limit.
 
 Measured that way, a failure during a pilot input is blamed for the input's own motion. With
 a :class:`ReferenceTrack` (the same run flown without its faults: in lockstep, the same seed
@@ -42,8 +42,10 @@ MEASURED_KINDS = frozenset(
 PRE_EVENT_STATE = "pre_event_state"
 NO_FAULT_REPLAY = "no_fault_replay"
 
-ReferenceValues = tuple[float, float, float, float, float, float, float]
-"""eta, xi, zeta (rad), q, p, r (rad/s), nz (g) of one plant state."""
+ReferenceValues = tuple[float, float, float, float, float, float, float, float]
+"""eta, xi, zeta (rad), q, p, r (rad/s), nz (g), collective (rad) of one plant state."""
+_SURFACE_VALUES = (0, 1, 2, 7)
+"""Where the surfaces (the collective last, 0 on an aircraft without one) sit in them."""
 
 
 def reference_values(state: AircraftState) -> ReferenceValues:
@@ -57,6 +59,7 @@ def reference_values(state: AircraftState) -> ReferenceValues:
         state.p,
         state.r,
         state.nz_g,
+        surfaces.collective_rad,
     )
 
 
@@ -178,6 +181,7 @@ class _Window:
             abs(state.surfaces.eta_rad - base.surfaces.eta_rad),
             abs(state.surfaces.xi_rad - base.surfaces.xi_rad),
             abs(state.surfaces.zeta_rad - base.surfaces.zeta_rad),
+            abs(state.surfaces.collective_rad - base.surfaces.collective_rad),
         )
         self.q = max(self.q, abs(state.q - base.q))
         self.p = max(self.p, abs(state.p - base.p))
@@ -199,7 +203,7 @@ class _Window:
             if ref is None:
                 continue
             compared = True
-            versus[0] = max(versus[0], *(abs(run[i] - ref[i]) for i in range(3)))
+            versus[0] = max(versus[0], *(abs(run[i] - ref[i]) for i in _SURFACE_VALUES))
             for slot, i in ((1, 3), (2, 4), (3, 5), (4, 6)):
                 versus[slot] = max(versus[slot], abs(run[i] - ref[i]))
         return versus if compared else None
