@@ -86,4 +86,4 @@ def pilot_surfaces(inputs: Sequence[PilotInput], t_s: float) -> Surfaces:
             zeta += value
         else:
             collective += value
-    return Surfaces(eta_rad=eta, xi_rad=xi, zeta_rad=zeta, collective_rad=collective)
+    return Surfaces(eta, xi, zeta, collective)
