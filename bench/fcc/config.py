@@ -200,16 +200,20 @@ def _default_thresholds() -> MappingProxyType[str, float]:
 class MonitorConfig:
     """Cross-lane sensor monitor: a lane miscompares when it differs from the voted value (or,
     with two lanes, from the other) by more than ``thresholds_rad_s[signal]``; a failure is
-    declared after ``persistence`` consecutive miscompares (a missing sample counts as one)."""
+    declared after ``persistence`` consecutive miscompares (a missing sample counts as one).
+    ``nz_threshold_g`` is the normal load factor's, monitored where a law flies on it (the
+    helicopter's collective law)."""
 
     thresholds_rad_s: MappingProxyType[str, float] = field(default_factory=_default_thresholds)
     persistence: int = 5
+    nz_threshold_g: float = 0.2
 
     def __post_init__(self) -> None:
         for signal in SENSOR_SIGNALS:
             if signal not in self.thresholds_rad_s:
                 raise _invalid(f"monitor.thresholds.{signal}", "missing")
             _check_positive(f"monitor.thresholds.{signal}", self.thresholds_rad_s[signal])
+        _check_positive("monitor.nz_threshold_g", self.nz_threshold_g)
         if isinstance(self.persistence, bool) or self.persistence < 1:
             raise _invalid(
                 "monitor.persistence", f"must be an integer >= 1, got {self.persistence}"
@@ -390,6 +394,9 @@ def _redundancy(root: TomlTable, architecture: Architecture) -> RedundancyConfig
             }
         ),
         persistence=monitor.integer("persistence", defaults.monitor.persistence, minimum=1),
+        nz_threshold_g=monitor.number(
+            "nz_threshold_g", defaults.monitor.nz_threshold_g, positive=True
+        ),
     )
     thresholds.finish()
     monitor.finish()

@@ -49,8 +49,12 @@ class FccLane:
             from bench.fcc.heli_sas import HelicopterSas
 
             self.helicopter = HelicopterSas(config.laws.helicopter, dt_s)
-        self._last_attitude = (0.0, 0.0, 0.0, 1.0)
-        self.monitor = SensorMonitor(self.group, config.redundancy.monitor)
+        self._last_attitude = (0.0, 0.0, 0.0)
+        # the collective law flies on nz: it is voted and cross-monitored like the rates
+        heli = config.laws.helicopter
+        self._watch_nz = heli is not None and heli.collective is not None
+        self._last_nz = 1.0
+        self.monitor = SensorMonitor(self.group, config.redundancy.monitor, nz=self._watch_nz)
         self._last_own_seq = -1
 
     def step(
@@ -79,7 +83,13 @@ class FccLane:
                 p_values[lane] = q_values[lane] = r_values[lane] = None
             else:
                 p_values[lane], q_values[lane], r_values[lane] = sample.p, sample.q, sample.r
-        votes, report = self.monitor.update({"p": p_values, "q": q_values, "r": r_values})
+        values = {"p": p_values, "q": q_values, "r": r_values}
+        if self._watch_nz:
+            values["nz"] = {
+                lane: None if (sample := samples.get(lane)) is None else sample.nz_g
+                for lane in self.group
+            }
+        votes, report = self.monitor.update(values)
         p, q, r = votes["p"].voted, votes["q"].voted, votes["r"].voted
         if p is None or q is None or r is None:
             return LaneOutput(self.name, None, votes, report, None)
@@ -89,18 +99,19 @@ class FccLane:
             healthy = tuple(lane for lane in self.group if lane not in report.failed)
             attitude = _voted_attitude(healthy, samples) or self._last_attitude
             self._last_attitude = attitude
-            theta, phi, ay, nz_g = attitude
-            laws = self.helicopter.update((p, q, r), theta, phi, ay, pilot, nz_g)
+            if self._watch_nz:
+                nz = votes["nz"].voted
+                self._last_nz = self._last_nz if nz is None else nz
+            laws = self.helicopter.update((p, q, r), *attitude, pilot, self._last_nz)
         command = SurfaceCommand(self.name, self._last_own_seq, t_s, laws.surfaces)
         return LaneOutput(self.name, command, votes, report, laws)
 
 
 def _voted_attitude(
     group: tuple[str, ...], samples: Mapping[str, AhrsSample | None]
-) -> tuple[float, float, float, float] | None:
-    """``theta, phi, a_y, nz`` of the samples of ``group`` (the lanes' sensors not isolated),
-    voted as the rates are (mid-value of three, average of two); None when none came this
-    step."""
+) -> tuple[float, float, float] | None:
+    """``theta, phi, a_y`` of the samples of ``group`` (the lanes' sensors not isolated), voted
+    as the rates are (mid-value of three, average of two); None when none came this step."""
     present = [s for lane in group if (s := samples.get(lane)) is not None]
     if not present:
         return None
@@ -108,5 +119,4 @@ def _voted_attitude(
         voted_value([s.theta for s in present]),
         voted_value([s.phi for s in present]),
         voted_value([s.ay for s in present]),
-        voted_value([s.nz_g for s in present]),
     )

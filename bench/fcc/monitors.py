@@ -220,15 +220,19 @@ class _CrossCompare:
 
 
 class SensorMonitor:
-    """Votes and monitors the body rates of one lane group's AHRS samples (inside a lane).
+    """Votes and monitors the body rates of one lane group's AHRS samples (inside a lane),
+    and with ``nz=True`` the normal load factor too (signal ``"nz"``, g).
 
     Lanes it isolates are excluded from its later votes; after one isolation in a triplex the
     remaining two are averaged and compared pairwise.
     """
 
-    def __init__(self, lanes: Iterable[str], config: MonitorConfig) -> None:
+    def __init__(self, lanes: Iterable[str], config: MonitorConfig, *, nz: bool = False) -> None:
         self.config = config
         thresholds = {signal: config.thresholds_rad_s[signal] for signal in SENSOR_SIGNALS}
+        if nz:
+            thresholds["nz"] = config.nz_threshold_g
+        self.signals = tuple(thresholds)
         self._core = _CrossCompare(lanes, config.persistence, thresholds)
 
     @property
@@ -239,13 +243,14 @@ class SensorMonitor:
     def update(
         self, values: Mapping[str, Mapping[str, float | None]]
     ) -> tuple[dict[str, VoteResult], MonitorReport]:
-        """``values[signal][lane]``: vote every signal and report this step's verdicts."""
+        """``values[signal][lane]``: vote every signal (``signals``) and report this step's
+        verdicts."""
         suspects: list[Miscompare] = []
         failures: list[Failure] = []
         core = self._core
         core.begin()
         votes: dict[str, VoteResult] = {}
-        for signal in SENSOR_SIGNALS:
+        for signal in self.signals:
             signal_values = values[signal]
             used, numbers = usable(signal_values, core.failed)
             result = votes[signal] = vote_result(signal, signal_values, used, numbers)

@@ -10,12 +10,14 @@ import cmath
 import dataclasses
 import math
 import re
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import pytest
 from heli_design import collective_design_model, simulated_collective_doublet
 
+from bench.errors import FccConfigError
 from bench.fcc.config import RedundancyConfig, load_fcc_config
 from bench.fcc.events import EventKind
 from bench.fcc.heli_config import HeliCollectiveConfig, HeliSasConfig
@@ -116,19 +118,34 @@ def test_a_lane_whose_collective_departs_is_voted_out_and_isolated() -> None:
 # --- the shipped scenario in lockstep ------------------------------------------------------
 
 
-def _without_law(tmp: Path) -> Path:
-    text = load_scenario(NAME).path.read_text()
-    path = tmp / "no_collective_law.toml"
-    path.write_text(re.sub(r"\[fcc\.laws\.helicopter\.collective\][^\[]*", "", text))
-    return path
+ACCEL_FAULT_S = 2.2  # lane B's accelerometer, during the doublet's up half
+ACCEL_FAULT = f"""
+[[faults]]
+t_s = {ACCEL_FAULT_S}
+lane = "B"
+signal = "az"
+kind = "hardover"
+magnitude = -1.5
+"""
+
+
+def _variant(tmp: Path, name: str, edit: Callable[[str], str]) -> str:
+    path = tmp / f"{name}.toml"
+    path.write_text(edit(load_scenario(NAME).path.read_text()))
+    return str(path)
 
 
 @pytest.fixture(scope="module")
 def flown(tmp_path_factory: pytest.TempPathFactory) -> dict[str, RunOutcome]:
-    """The scenario with and without its collective law, 6 s each."""
+    """The scenario with and without its collective law, and with lane B's accelerometer
+    failing hard over (reading 1.5 g) during the doublet, 6 s each."""
     tmp = tmp_path_factory.mktemp("collective")
+    without = _variant(
+        tmp, "without", lambda t: re.sub(r"\[fcc\.laws\.helicopter\.collective\][^\[]*", "", t)
+    )
+    fault = _variant(tmp, "fault", lambda t: t.replace("[criteria]", ACCEL_FAULT + "\n[criteria]"))
     outcomes = {}
-    for label, source in (("with", NAME), ("without", str(_without_law(tmp)))):
+    for label, source in (("with", NAME), ("without", without), ("fault", fault)):
         options = RunOptions(
             mode=RunMode.LOCKSTEP,
             duration_s=DURATION_S,
@@ -201,3 +218,34 @@ def test_the_heave_response_is_better_damped_with_the_law(
     assert peak_on < 0.55 * peak_off
     assert residue_on < 0.15 * residue_off
     assert nz_on < 0.8 * nz_off
+
+
+def test_a_failed_accelerometer_is_outvoted_and_isolated_and_the_collective_flies_on(
+    flown: dict[str, RunOutcome],
+) -> None:
+    outcome = flown["fault"]
+    events = outcome.summary["events"]
+    failed = [e for e in events if e["kind"] == "lane_failed"]
+    assert [(e["lane"], e["signal"]) for e in failed] == [("B", "nz")]
+    persistence = load_fcc_config(
+        load_scenario(NAME).fcc, load_scenario(NAME).path, "triplex"
+    ).redundancy.monitor.persistence
+    assert failed[0]["t_s"] - ACCEL_FAULT_S <= (persistence + 1) * FCC_DT
+    assert not [e for e in events if e["kind"] in ("passive_failure", "reversion_manual")]
+    # the mid-value never used lane B's 1.5 g: collective and heave as without the fault
+    clean = read_signals(flown["with"].folder / "signals.csv")
+    faulty = read_signals(outcome.folder / "signals.csv")
+    for column, noise in (("collective_deg", 0.01), ("w_mps", 0.002)):
+        difference = np.asarray(faulty.column(column)) - np.asarray(clean.column(column))
+        assert np.abs(difference).max() < noise, column
+
+
+def test_the_nz_threshold_is_a_monitor_setting() -> None:
+    scenario = load_scenario(NAME)
+    fcc = dict(scenario.fcc, monitor={**scenario.fcc["monitor"], "nz_threshold_g": 0.35})
+    config = load_fcc_config(fcc, scenario.path, scenario.architecture)
+    assert config.redundancy.monitor.nz_threshold_g == 0.35
+    with pytest.raises(FccConfigError, match="nz_threshold_g"):
+        load_fcc_config(
+            dict(fcc, monitor={"nz_threshold_g": -1.0}), scenario.path, scenario.architecture
+        )
