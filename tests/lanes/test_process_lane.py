@@ -21,7 +21,7 @@ from bench.lanes.supervisor import LaneLaunch, LaneStartError, LaneSupervisor
 from bench.paths import configs_dir
 from bench.scenario.loader import load_scenario
 from links.can.canaerospace import LaneEncoder
-from links.can.idmap import load_id_map
+from links.can.idmap import IdMap, load_id_map
 from links.can.integrity import LaneReceiver
 from links.can.latency import LatencyTracker
 from links.messages import SurfaceCommand
@@ -51,11 +51,16 @@ def buses(endpoint: str) -> Iterator[dict[str, can.BusABC]]:
             bus.shutdown()
 
 
+def _id_map() -> IdMap:
+    """The map the lane flies on: its scenario's aircraft (combat_book) has no collective."""
+    return load_id_map(configs_dir() / "can" / "canaerospace.toml").with_collective(False)
+
+
 def _fly(
     buses: dict[str, can.BusABC], seconds: float, tracker: LatencyTracker, receiver: LaneReceiver
 ) -> int:
     """Send AHRS (all lanes) and pilot controls (lane B) at 200 Hz; read lane B's commands."""
-    id_map = load_id_map(configs_dir() / "can" / "canaerospace.toml")
+    id_map = _id_map()
     encoders = {lane: LaneEncoder(id_map, lane) for lane in LANES}
     controls = controls_from_surfaces(
         PILOT, load_aircraft("combat_book", configs_dir() / "aircraft")
@@ -137,7 +142,7 @@ class LaneB:
 @pytest.fixture
 def lane_b(endpoint: str) -> Iterator[LaneB]:
     """Lane B started (READY) on the test buses, with a health subscriber."""
-    id_map = load_id_map(configs_dir() / "can" / "canaerospace.toml")
+    id_map = _id_map()
     tracker = LatencyTracker()
     with (
         MonitorSubscriber(endpoint, run="lanetest") as health,
