@@ -26,6 +26,8 @@ SENSOR_SIGNALS = ("p", "q", "r")
 """Body rates the lanes vote and monitor (rad/s)."""
 
 SURFACE_AXES = ("eta", "xi", "zeta")
+"""The command axes every aircraft has; ``COLLECTIVE_AXES`` adds a helicopter's collective."""
+COLLECTIVE_AXES = (*SURFACE_AXES, "collective")
 
 
 def _invalid(setting: str, problem: str) -> FccConfigError:
@@ -175,12 +177,19 @@ class ControlLawConfig:
     helicopter: HeliSasConfig | None = None
     """The helicopter SAS (``bench.fcc.heli_sas``) flies instead of the dampers when set."""
 
-    def series_authority(self) -> tuple[float, float, float]:
-        """The series actuators' strokes ``(eta, xi, zeta)``, rad: the flying laws' authorities."""
+    def series_authority(self) -> tuple[float, float, float, float]:
+        """The series actuators' strokes ``(eta, xi, zeta, collective)``, rad: the flying
+        laws' authorities (a collective stroke of 0 where no law flies the collective)."""
         if self.helicopter is not None:
             heli = self.helicopter
-            return (heli.pitch.authority_rad, heli.roll.authority_rad, heli.yaw.authority_rad)
-        return (self.pitch.authority_rad, self.roll.authority_rad, self.yaw.authority_rad)
+            collective = 0.0 if heli.collective is None else heli.collective.authority_rad
+            return (
+                heli.pitch.authority_rad,
+                heli.roll.authority_rad,
+                heli.yaw.authority_rad,
+                collective,
+            )
+        return (self.pitch.authority_rad, self.roll.authority_rad, self.yaw.authority_rad, 0.0)
 
 
 def _default_thresholds() -> MappingProxyType[str, float]:
@@ -191,16 +200,20 @@ def _default_thresholds() -> MappingProxyType[str, float]:
 class MonitorConfig:
     """Cross-lane sensor monitor: a lane miscompares when it differs from the voted value (or,
     with two lanes, from the other) by more than ``thresholds_rad_s[signal]``; a failure is
-    declared after ``persistence`` consecutive miscompares (a missing sample counts as one)."""
+    declared after ``persistence`` consecutive miscompares (a missing sample counts as one).
+    ``nz_threshold_g`` is the normal load factor's, monitored where a law flies on it (the
+    helicopter's collective law)."""
 
     thresholds_rad_s: MappingProxyType[str, float] = field(default_factory=_default_thresholds)
     persistence: int = 5
+    nz_threshold_g: float = 0.2
 
     def __post_init__(self) -> None:
         for signal in SENSOR_SIGNALS:
             if signal not in self.thresholds_rad_s:
                 raise _invalid(f"monitor.thresholds.{signal}", "missing")
             _check_positive(f"monitor.thresholds.{signal}", self.thresholds_rad_s[signal])
+        _check_positive("monitor.nz_threshold_g", self.nz_threshold_g)
         if isinstance(self.persistence, bool) or self.persistence < 1:
             raise _invalid(
                 "monitor.persistence", f"must be an integer >= 1, got {self.persistence}"
@@ -381,6 +394,9 @@ def _redundancy(root: TomlTable, architecture: Architecture) -> RedundancyConfig
             }
         ),
         persistence=monitor.integer("persistence", defaults.monitor.persistence, minimum=1),
+        nz_threshold_g=monitor.number(
+            "nz_threshold_g", defaults.monitor.nz_threshold_g, positive=True
+        ),
     )
     thresholds.finish()
     monitor.finish()

@@ -50,7 +50,11 @@ class FccLane:
 
             self.helicopter = HelicopterSas(config.laws.helicopter, dt_s)
         self._last_attitude = (0.0, 0.0, 0.0)
-        self.monitor = SensorMonitor(self.group, config.redundancy.monitor)
+        # the collective law flies on nz: it is voted and cross-monitored like the rates
+        heli = config.laws.helicopter
+        self._watch_nz = heli is not None and heli.collective is not None
+        self._last_nz = 1.0
+        self.monitor = SensorMonitor(self.group, config.redundancy.monitor, nz=self._watch_nz)
         self._last_own_seq = -1
 
     def step(
@@ -79,7 +83,13 @@ class FccLane:
                 p_values[lane] = q_values[lane] = r_values[lane] = None
             else:
                 p_values[lane], q_values[lane], r_values[lane] = sample.p, sample.q, sample.r
-        votes, report = self.monitor.update({"p": p_values, "q": q_values, "r": r_values})
+        values = {"p": p_values, "q": q_values, "r": r_values}
+        if self._watch_nz:
+            values["nz"] = {
+                lane: None if (sample := samples.get(lane)) is None else sample.nz_g
+                for lane in self.group
+            }
+        votes, report = self.monitor.update(values)
         p, q, r = votes["p"].voted, votes["q"].voted, votes["r"].voted
         if p is None or q is None or r is None:
             return LaneOutput(self.name, None, votes, report, None)
@@ -89,7 +99,10 @@ class FccLane:
             healthy = tuple(lane for lane in self.group if lane not in report.failed)
             attitude = _voted_attitude(healthy, samples) or self._last_attitude
             self._last_attitude = attitude
-            laws = self.helicopter.update((p, q, r), *attitude, pilot)
+            if self._watch_nz:
+                nz = votes["nz"].voted
+                self._last_nz = self._last_nz if nz is None else nz
+            laws = self.helicopter.update((p, q, r), *attitude, pilot, self._last_nz)
         command = SurfaceCommand(self.name, self._last_own_seq, t_s, laws.surfaces)
         return LaneOutput(self.name, command, votes, report, laws)
 
