@@ -20,6 +20,7 @@ from bench.fcc.architecture import Architecture
 from bench.fcc.config import FccConfig, load_fcc_config
 from bench.lanes.channels import lane_bus_config
 from bench.paths import configs_dir
+from bench.runner.cpu_split import allowed_cpus
 from bench.scenario.model import LaneHosting, Rates, RunMode, Scenario
 from bench.scenario.pilot_inputs import Axis
 from links.can.bus import BusConfig
@@ -137,6 +138,13 @@ def describe(
                 f"no lane {fault.lane!r} in {scenario.architecture} (lanes: {', '.join(lanes)})",
             )
     _check_links(scenario, lanes)
+    allowed = allowed_cpus()
+    loop_cpu = scenario.timing.loop_cpu
+    if loop_cpu is not None and allowed is not None and loop_cpu not in allowed:
+        cpus = ", ".join(str(cpu) for cpu in sorted(allowed))
+        raise ScenarioError(
+            scenario.path, "timing.loop_cpu", f"CPU {loop_cpu}: this process may use {cpus}"
+        )
     hosting = _lane_hosting(scenario, mode)
     endpoint = lane_endpoint or (*scenario.zenoh.listen, DEFAULT_ENDPOINT)[0]
     return RunDescription(

@@ -22,7 +22,7 @@ import tempfile
 import time
 from collections import deque
 from collections.abc import Callable, Iterator
-from contextlib import ExitStack, contextmanager
+from contextlib import ExitStack, contextmanager, nullcontext
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
@@ -39,6 +39,7 @@ from bench.run_description import RunDescription, describe
 from bench.runner.can_logs import CanLogProcess
 from bench.runner.capacity import PROBE_S, WARM_UP_SKIP_S, CapacityCheck, CapacityError
 from bench.runner.comparison import ShadowJob
+from bench.runner.cpu_split import CpuSplit
 from bench.runner.loop_timing import LoopTimer, TimingStats
 from bench.runner.mcap_recording import start_recording
 from bench.runner.mcap_ticks import record_tick
@@ -141,6 +142,13 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
         scenario.name, base_dir=options.base_dir, out=options.out, overwrite=options.overwrite
     )
     with ExitStack() as stack, stop_on_signals() as stop:
+        split = (
+            CpuSplit.choose(scenario.timing.loop_cpu)
+            if mode is RunMode.REALTIME and scenario.timing.pin_loop
+            else None
+        )
+        if split is not None:  # what the run starts from here inherits the other CPUs
+            stack.enter_context(split.helpers_side())
         denial_log = None  # the hub's access-control refusals, counted from zenoh's log
         if access_control_enabled(scenario.zenoh.security):
             denial_log = stack.enter_context(DenialLog(folder.path / "zenoh.log"))
@@ -246,7 +254,8 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
         queue_start = RunQueueReading.now()
         try:
             if verdict_override is None:
-                loop.run()
+                with split.loop_side() if split is not None else nullcontext():
+                    loop.run()
         except (KeyboardInterrupt, TerminatedError):
             verdict_override = "interrupted"
         finally:
@@ -259,6 +268,8 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
             summary["timing"]["warm_up_cycles"] = warm_up_cycles
             if queue_start is not None and queue_end is not None:
                 summary["timing"]["run_queue"] = queue_end.since(queue_start)
+            if split is not None:
+                summary["timing"]["cpus"] = {"loop": split.loop, "others": sorted(split.others)}
             summary["startup_s"] = startup_s
             if shadow is not None and shadow.failure is not None:
                 summary["comparison_error"] = shadow.failure

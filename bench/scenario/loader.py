@@ -366,6 +366,8 @@ def _timing(table: TomlTable) -> TimingSettings:
             table.string("on_overload", defaults.on_overload, choices=tuple(OverloadAction))
         ),
         max_behind_s=table.number("max_behind_s", defaults.max_behind_s, positive=True),
+        pin_loop=table.boolean("pin_loop", defaults.pin_loop),
+        loop_cpu=table.optional_integer("loop_cpu", minimum=0),
     )
     table.finish()
     return settings

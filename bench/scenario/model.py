@@ -139,12 +139,16 @@ class TimingSettings:
     ``max_load``: the run does not start when the measured p99 execution time of a cycle is
     above this fraction of the period. ``max_behind_s``: a cycle that starts this late means
     the run has fallen behind beyond recovery; ``on_overload`` says whether it then stops
-    (verdict ``fail``) or carries on (and is judged as usual).
+    (verdict ``fail``) or carries on (and is judged as usual). ``pin_loop``: in real time the
+    loop's thread has a CPU of its own (``loop_cpu``, by default the lowest it may use) and
+    the run's helper processes the others (``bench.runner.cpu_split``).
     """
 
     max_load: float = 0.7
     on_overload: OverloadAction = OverloadAction.STOP
     max_behind_s: float = 0.5
+    pin_loop: bool = True
+    loop_cpu: int | None = None
 
 
 @dataclass(frozen=True, slots=True)

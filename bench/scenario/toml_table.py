@@ -114,6 +114,12 @@ class TomlTable:
             self.fail(key, f"expected an integer >= {minimum}, got {value!r}")
         return value
 
+    def optional_integer(self, key: str, *, minimum: int | None = None) -> int | None:
+        """An integer, or ``None`` when absent."""
+        if key not in self._data:
+            return None
+        return self.integer(key, minimum=minimum)
+
     def boolean(self, key: str, default: bool) -> bool:
         """A boolean; missing uses ``default``."""
         if key not in self._data:

@@ -29,10 +29,11 @@ def test_the_table_and_the_criteria_are_read(tmp_path: Path) -> None:
         _write(
             tmp_path,
             '[timing]\nmax_load = 0.5\non_overload = "continue"\nmax_behind_s = 2\n'
+            "pin_loop = false\nloop_cpu = 1\n"
             "[criteria]\nmax_overrun_fraction = 0.02\nmax_lateness_periods = 4\n",
         )
     )
-    assert scenario.timing == TimingSettings(0.5, OverloadAction.CONTINUE, 2.0)
+    assert scenario.timing == TimingSettings(0.5, OverloadAction.CONTINUE, 2.0, False, 1)
     assert scenario.criteria.max_overrun_fraction == 0.02
     assert scenario.criteria.max_lateness_periods == 4.0
 
@@ -45,6 +46,9 @@ def test_the_table_and_the_criteria_are_read(tmp_path: Path) -> None:
         ('[timing]\non_overload = "pause"\n', "timing.on_overload"),
         ("[timing]\nmax_behind_s = -1\n", "timing.max_behind_s"),
         ("[timing]\nmax_lode = 0.5\n", "timing"),
+        ('[timing]\npin_loop = "yes"\n', "timing.pin_loop"),
+        ("[timing]\nloop_cpu = -1\n", "timing.loop_cpu"),
+        ("[timing]\nloop_cpu = 0.5\n", "timing.loop_cpu"),
         ("[criteria]\nmax_overrun_fraction = 2\n", "criteria.max_overrun_fraction"),
         ("[criteria]\nmax_lateness_periods = 0\n", "criteria.max_lateness_periods"),
     ],

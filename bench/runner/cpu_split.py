@@ -1,0 +1,72 @@
+"""One CPU for the real-time loop, the others for everything else the run starts.
+
+The bench's helper processes (CAN log writer, recording process, no-SAS shadow, no-fault
+reference) run at idle priority, but that did not keep them off the loop's CPU: traced with
+``perf sched`` on the 2-core machine (2026-12-18), the loop's thread sat ready for 3.8 ms
+while an idle-priority helper finished its slice on the same CPU and the other CPU was idle,
+and a real-time run with its helpers overran 130-200 of 10 000 cycles against 4-6 without
+them, the loop waiting 0.12-0.26 s in the run queue (``summary.timing.run_queue``) against
+0.01 s. So in real time, on a host with two CPUs or more, :class:`CpuSplit` keeps them apart:
+
+* :meth:`CpuSplit.helpers_side` moves the run's thread onto the other CPUs while the run
+  starts its helpers, lane processes and sessions, which inherit that affinity (processes at
+  their start, threads when created);
+* :meth:`CpuSplit.loop_side` then moves it onto the loop's CPU for the cycles, and back to
+  the CPUs it had when the run ends.
+
+The loop's CPU is ``[timing] loop_cpu`` or by default the lowest the process may use (on the
+machine traced, the disk's interrupts arrive on the other one); ``[timing] pin_loop = false``
+leaves the scheduler to place everything.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+
+
+def allowed_cpus() -> frozenset[int] | None:
+    """The CPUs the calling thread may use, ``None`` where the system does not say."""
+    if not hasattr(os, "sched_getaffinity"):
+        return None
+    return frozenset(os.sched_getaffinity(0))
+
+
+@dataclass(frozen=True, slots=True)
+class CpuSplit:
+    """The loop's CPU, the others, and the thread's own CPUs to go back to."""
+
+    loop: int
+    others: frozenset[int]
+    original: frozenset[int]
+
+    @classmethod
+    def choose(cls, loop_cpu: int | None) -> CpuSplit | None:
+        """The split of the calling thread's CPUs, the loop on ``loop_cpu`` (checked by
+        ``describe``) or the lowest; ``None`` where there is nothing to split (one CPU, or
+        no affinity call on this system)."""
+        allowed = allowed_cpus()
+        if allowed is None or len(allowed) < 2:
+            return None
+        loop = min(allowed) if loop_cpu is None or loop_cpu not in allowed else loop_cpu
+        return cls(loop, allowed - {loop}, allowed)
+
+    @contextmanager
+    def helpers_side(self) -> Iterator[None]:
+        """The calling thread on the other CPUs, back to its own at the end."""
+        os.sched_setaffinity(0, self.others)
+        try:
+            yield
+        finally:
+            os.sched_setaffinity(0, self.original)
+
+    @contextmanager
+    def loop_side(self) -> Iterator[None]:
+        """The calling thread on the loop's CPU, back to the other CPUs at the end."""
+        os.sched_setaffinity(0, {self.loop})
+        try:
+            yield
+        finally:
+            os.sched_setaffinity(0, self.others)

@@ -1,0 +1,111 @@
+"""In real time the loop's thread gets a CPU of its own and what the run starts the others
+(``bench.runner.cpu_split``): real affinity calls, in a thread of the test's own so the
+rest of the suite keeps its CPUs."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import threading
+from collections.abc import Callable
+from dataclasses import replace
+from pathlib import Path
+from typing import TypeVar
+
+import pytest
+
+from bench.errors import ScenarioError
+from bench.run_description import describe
+from bench.runner.cpu_split import CpuSplit, allowed_cpus
+from bench.runner.run import RunOptions, run_scenario
+from bench.scenario.loader import load_scenario
+from bench.scenario.model import OverloadAction, RunMode
+
+CPUS = allowed_cpus()
+pytestmark = pytest.mark.skipif(
+    CPUS is None or len(CPUS) < 2, reason="needs CPU affinity and two CPUs or more"
+)
+T = TypeVar("T")
+
+
+def _in_a_thread(work: Callable[[], T]) -> T:
+    """``work()`` in a thread of its own (affinity is per thread), its result or its error."""
+    results: list[T] = []
+    errors: list[BaseException] = []
+
+    def run() -> None:
+        try:
+            results.append(work())
+        except BaseException as error:  # handed to the test's thread
+            errors.append(error)
+
+    thread = threading.Thread(target=run)
+    thread.start()
+    thread.join()
+    if errors:
+        raise errors[0]
+    return results[0]
+
+
+def test_the_loop_takes_the_lowest_cpu_or_the_one_named_and_the_rest_get_the_others() -> None:
+    assert CPUS is not None
+    split = CpuSplit.choose(None)
+    assert split is not None
+    assert split.loop == min(CPUS) and split.others == CPUS - {min(CPUS)}
+    named = CpuSplit.choose(max(CPUS))
+    assert named is not None and named.loop == max(CPUS)
+
+
+def test_a_process_started_on_the_helpers_side_runs_off_the_loops_cpu() -> None:
+    split = CpuSplit.choose(None)
+    assert split is not None
+    script = "import os; print(sorted(os.sched_getaffinity(0)))"
+
+    def work() -> tuple[set[int], str, set[int], set[int]]:
+        with split.helpers_side():
+            seen_here = set(os.sched_getaffinity(0))
+            child = subprocess.run(
+                [sys.executable, "-c", script], capture_output=True, text=True, check=True
+            ).stdout
+            with split.loop_side():
+                on_loop = set(os.sched_getaffinity(0))
+        return seen_here, child, on_loop, set(os.sched_getaffinity(0))
+
+    seen_here, child, on_loop, after = _in_a_thread(work)
+    assert seen_here == split.others
+    assert child.strip() == str(sorted(split.others))  # inherited by what the run starts
+    assert on_loop == {split.loop}
+    assert after == split.original  # the thread has its CPUs back
+
+
+def test_a_real_time_run_says_where_its_loop_ran(tmp_path: Path) -> None:
+    base = load_scenario("triplex_pitch_sas")
+    rates = replace(base.rates, plant_hz=200.0, ahrs_hz=100.0, fcc_hz=100.0)
+    scenario = replace(base, rates=rates, compare_without_sas=False)
+    options = RunOptions(
+        mode=RunMode.REALTIME,
+        duration_s=0.5,
+        out=tmp_path / "run",
+        zenoh=False,
+        mavlink=False,
+        mcap=False,
+        report=False,
+        warm_up=False,
+        force=True,
+        on_overload=OverloadAction.CONTINUE,
+    )
+    summary = _in_a_thread(lambda: run_scenario(scenario, options).summary)
+    assert CPUS is not None
+    assert summary["timing"]["cpus"] == {"loop": min(CPUS), "others": sorted(CPUS - {min(CPUS)})}
+    unpinned = replace(scenario, timing=replace(scenario.timing, pin_loop=False))
+    options = replace(options, out=tmp_path / "unpinned")
+    assert "cpus" not in _in_a_thread(lambda: run_scenario(unpinned, options).summary)["timing"]
+
+
+def test_a_loop_cpu_the_process_may_not_use_is_refused_naming_the_key() -> None:
+    assert CPUS is not None
+    base = load_scenario("triplex_pitch_sas")
+    wrong = replace(base, timing=replace(base.timing, loop_cpu=max(CPUS) + 1000))
+    with pytest.raises(ScenarioError, match=r"timing\.loop_cpu.*CPU \d+: this process may use"):
+        describe(wrong)
