@@ -8,8 +8,8 @@ each against the same run without them, alternating so a noisy stretch hits both
 * **real-time lateness p99** and **cycle execution p99** of the default real-time run with
   MCAP recording and the live server on against both off; the overruns of each run are in
   the notes. While a run with the server flies, a WebSocket client in a process of its own
-  at idle priority (``websockets``, where installed: the test extra) subscribes to every
-  channel and counts what it receives, so the server really publishes.
+  at idle priority, off the loop's CPU (``websockets``, where installed: the test extra),
+  subscribes to every channel and counts what it receives, so the server really publishes.
 """
 
 from __future__ import annotations
@@ -28,6 +28,7 @@ from typing import Any
 from bench.benchmarks.profile import BenchProfile
 from bench.benchmarks.results import BenchRow, finite
 from bench.benchmarks.rig_runs import DEFAULT_SCENARIO, udp_sink
+from bench.runner.cpu_split import CpuSplit
 from bench.runner.run import RunOptions, run_scenario
 from bench.scenario.loader import load_scenario
 from bench.scenario.model import RunMode
@@ -50,6 +51,9 @@ class _Subscriber:
         )
         with contextlib.suppress(AttributeError, OSError):  # a viewer must not take the core
             os.sched_setscheduler(self._process.pid, os.SCHED_IDLE, os.sched_param(0))
+        split = CpuSplit.choose(None)
+        if split is not None:  # off the run loop's CPU, as a viewer on another core would be
+            os.sched_setaffinity(self._process.pid, split.others)
 
     def join(self) -> None:
         """Wait for the client to end (the server closes at the run's end); one still
