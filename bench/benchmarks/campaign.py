@@ -10,14 +10,19 @@ the same twelve on the cluster of two, timed from the first submit to the last r
 rounds alternate so that a machine whose speed drifts slows both alike. Before the rounds
 each side, and each worker, runs one job per seed untimed (imports, first-call costs and the
 two replays, which a campaign's worker pays once). The cluster's start-up
-(about 2 s) is in the note. The overhead row runs all the runs on a cluster of one worker:
-the wall time from submit to the last row against the sum of the runs' own wall times
-(measured inside the task) is what the engine adds per task.
+(about 2 s) is in the note, and so is what the machine itself gives two busy processes in
+the same rounds (a fixed workload in two processes at once against one: the host's share
+of its cores moves with its other tenants, so 2.0 is not a given). The overhead row runs
+all the runs on a cluster of one worker: the wall time from submit to the last row against
+the sum of the runs' own wall times (measured inside the task) is what the engine adds per
+task.
 """
 
 from __future__ import annotations
 
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -96,11 +101,31 @@ def _engine_s(client: Any, jobs: list[RunJob], folder: Path) -> tuple[float, flo
     return elapsed, sum(own)
 
 
+_FIXED_WORK = "from bench.benchmarks.results import host_speed_s; print(host_speed_s())"
+
+
+def _two_process_ceiling() -> float:
+    """What this machine gives two busy processes at the moment: the throughput of two
+    copies of the fixed pure-Python workload at once over that of one alone (2.0 on two
+    free cores), each timed inside its process."""
+
+    def copies(count: int) -> list[float]:
+        processes = [
+            subprocess.Popen([sys.executable, "-c", _FIXED_WORK], stdout=subprocess.PIPE, text=True)
+            for _ in range(count)
+        ]
+        return [float(process.communicate()[0]) for process in processes]
+
+    (alone,) = copies(1)
+    return 2.0 * alone / max(copies(2))
+
+
 def measure(profile: BenchProfile) -> list[BenchRow]:
     """The throughput and overhead rows."""
     serial: list[float] = []
     parallel: list[float] = []
     in_workers: list[float] = []
+    ceilings: list[float] = []
     with tempfile.TemporaryDirectory(prefix="hilbench-bench-campaign-") as tmp:
         folder = Path(tmp)
         warm_up = [job for job in _jobs(folder, profile, 0.3) if job.axes["faults.0.lane"] == "A"]
@@ -119,6 +144,7 @@ def measure(profile: BenchProfile) -> list[BenchRow]:
                 elapsed, own = _engine_s(client, jobs, folder / f"round-{index}")
                 parallel.append(elapsed)
                 in_workers.append(own)
+                ceilings.append(_two_process_ceiling())
         everything = [job for jobs in rounds for job in jobs]
         with dask_client(None, 1) as (client, _info):
             _warm_up(client, warm_up)
@@ -142,7 +168,10 @@ def measure(profile: BenchProfile) -> list[BenchRow]:
             f"rounds (round ratios {ratios[0]:.2f}-{ratios[-1]:.2f}, median "
             f"{statistics.median(ratios):.2f}); a run took {sum(in_workers) / count:.2f} s "
             f"in a worker against {sum(serial) / count:.2f} s serially (two busy processes on "
-            f"the cores); cluster start-up {start_up_s:.1f} s not included",
+            f"the cores); the machine's own ceiling in the same rounds, two copies of a "
+            f"fixed pure-Python workload at once against one: {statistics.median(ceilings):.2f}x "
+            f"({min(ceilings):.2f}-{max(ceilings):.2f}); cluster start-up {start_up_s:.1f} s "
+            "not included",
         ),
         BenchRow(
             "campaign engine overhead per task (1 worker)",
