@@ -8,25 +8,15 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Final
 
+from bench.recording.signals import (
+    STATE_COLUMNS,
+    SURFACE_COMMAND_COLUMNS,
+    SURFACE_POSITION_COLUMNS,
+)
+
 JSON: Final = "json"
-TRUTH_COLUMNS: Final = (
-    "q_dps",
-    "theta_deg",
-    "alpha_deg",
-    "nz_g",
-    "p_dps",
-    "r_dps",
-    "phi_deg",
-    "beta_deg",
-)
-SURFACE_COLUMNS: Final = (
-    "eta_deg",
-    "xi_deg",
-    "zeta_deg",
-    "eta_cmd_deg",
-    "xi_cmd_deg",
-    "zeta_cmd_deg",
-)
+TRUTH_COLUMNS: Final = STATE_COLUMNS
+SURFACE_COLUMNS: Final = (*SURFACE_POSITION_COLUMNS, *SURFACE_COMMAND_COLUMNS)
 RATE_STEMS: Final = ("q_dps", "p_dps", "r_dps")
 """The voted signals, recorded per lane and voted (``<stem>_<lane>``, ``<stem>_voted``)."""
 NOSAS_SUFFIX: Final = "_nosas"

@@ -30,8 +30,7 @@ TIME_COLUMN = "t_s"
 VOTED_SUFFIX = "voted"
 NOSAS_SUFFIX = "nosas"
 DEFAULT_LANES = ("A", "B", "C")
-REQUIRED_SIGNAL_COLUMNS = (
-    TIME_COLUMN,
+STATE_COLUMNS = (
     "q_dps",
     "theta_deg",
     "alpha_deg",
@@ -40,11 +39,11 @@ REQUIRED_SIGNAL_COLUMNS = (
     "r_dps",
     "phi_deg",
     "beta_deg",
-    "eta_deg",
-    "xi_deg",
-    "zeta_deg",
-    "eta_cmd_deg",
 )
+"""The aircraft's true state, in every run's ``signals.csv`` (and the MCAP ``/truth``)."""
+SURFACE_POSITION_COLUMNS = ("eta_deg", "xi_deg", "zeta_deg")
+SURFACE_COMMAND_COLUMNS = ("eta_cmd_deg", "xi_cmd_deg", "zeta_cmd_deg")
+REQUIRED_SIGNAL_COLUMNS = (TIME_COLUMN, *STATE_COLUMNS, *SURFACE_POSITION_COLUMNS, "eta_cmd_deg")
 """Columns every run's ``signals.csv`` holds (the runner adds the voted-signal groups)."""
 
 _COLUMN_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")

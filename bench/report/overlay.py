@@ -14,21 +14,10 @@ import numpy as np
 
 from bench.errors import BenchError
 from bench.recording import RecordingError, RunFolder, read_signals, read_summary
+from bench.recording.signals import STATE_COLUMNS, SURFACE_POSITION_COLUMNS
 from bench.report.loading import RunData
 
-OVERLAID = (
-    "q_dps",
-    "theta_deg",
-    "alpha_deg",
-    "nz_g",
-    "p_dps",
-    "r_dps",
-    "phi_deg",
-    "beta_deg",
-    "eta_deg",
-    "xi_deg",
-    "zeta_deg",
-)
+OVERLAID = (*STATE_COLUMNS, *SURFACE_POSITION_COLUMNS)
 """The truth and surface columns drawn from the other run, where both runs have them."""
 PEAKS = ("q_dps", "alpha_deg", "nz_g")
 

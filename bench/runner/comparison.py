@@ -6,6 +6,7 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
+from bench.recording.signals import STATE_COLUMNS
 from bench.runner.airframe import Airframe
 from bench.scenario.pilot_inputs import PilotInput, pilot_surfaces
 from plant.aircraft import Aircraft
@@ -60,17 +61,7 @@ class NoSasShadow:
         self._demand = pilot_surfaces(self._inputs, t_s)
 
 
-NOSAS_COLUMNS = (
-    "q_dps",
-    "theta_deg",
-    "alpha_deg",
-    "nz_g",
-    "p_dps",
-    "r_dps",
-    "phi_deg",
-    "beta_deg",
-    "eta_deg",
-)
+NOSAS_COLUMNS = (*STATE_COLUMNS, "eta_deg")
 
 
 def truth_columns(state: AircraftState) -> dict[str, float]:
