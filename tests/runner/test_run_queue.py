@@ -21,7 +21,7 @@ pytestmark = pytest.mark.skipif(
 
 
 def test_a_process_on_the_loops_cpu_shows_as_run_queue_wait(tmp_path: Path) -> None:
-    """A 2 s real-time run (low rates) at a lower priority (nice 10) than a busy process on
+    """A 2 s real-time run (low rates) at a lower priority (nice 5) than a busy process on
     the same CPU: the kernel gives the CPU to the busy one most of the time, the loop waits
     for it, and the summary says how long and how often."""
     text = (configs_dir() / "scenarios" / "triplex_pitch_sas.toml").read_text()
@@ -41,7 +41,7 @@ def test_a_process_on_the_loops_cpu_shows_as_run_queue_wait(tmp_path: Path) -> N
 
     def on_that_cpu_niced() -> None:
         os.sched_setaffinity(0, cpu)
-        os.nice(10)
+        os.nice(5)
 
     burner = subprocess.Popen([sys.executable, "-c", "while True: pass"], preexec_fn=on_that_cpu)
     try:
@@ -63,7 +63,7 @@ def test_a_process_on_the_loops_cpu_shows_as_run_queue_wait(tmp_path: Path) -> N
         burner.wait()
     assert run.returncode in (0, 1), run.stderr[-2000:]
     summary = json.loads(run.stdout)
-    queue = summary["timing"]["run_queue"]
+    queue = summary["timing"]["run_queue"]  # seen here: 0.48-0.53 s, 54-94 preemptions
     assert queue["involuntary_switches"] >= 10
     assert queue["wait_s"] >= 0.2  # of the run's 2 s at least
 
