@@ -16,7 +16,11 @@ them, the loop waiting 0.12-0.26 s in the run queue (``summary.timing.run_queue`
 
 The loop's CPU is ``[timing] loop_cpu`` or by default the lowest the process may use (on the
 machine traced, the disk's interrupts arrive on the other one); ``[timing] pin_loop = false``
-leaves the scheduler to place everything.
+leaves the scheduler to place everything. Runs with lanes as processes are left to the
+scheduler too: their lanes answer within the bench's cycle, and confined to the other CPUs
+beside the helpers they answered later (``triplex_process_lanes``, 2026-12-18: 168-224
+overruns of 6 000 cycles split against 78-106 not, the loop's own run-queue wait 0.02 s
+against 1 s).
 """
 
 from __future__ import annotations

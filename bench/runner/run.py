@@ -142,9 +142,11 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
         scenario.name, base_dir=options.base_dir, out=options.out, overwrite=options.overwrite
     )
     with ExitStack() as stack, stop_on_signals() as stop:
-        split = (
+        split = (  # lane processes are the loop's peers, not its helpers: not for them
             CpuSplit.choose(scenario.timing.loop_cpu)
-            if mode is RunMode.REALTIME and scenario.timing.pin_loop
+            if mode is RunMode.REALTIME
+            and scenario.timing.pin_loop
+            and hosting is not LaneHosting.PROCESS
             else None
         )
         if split is not None:  # what the run starts from here inherits the other CPUs

@@ -33,6 +33,7 @@ def test_shipped_scenario_detects_a_sigkilled_lane_and_flies_on(
     detection = summary["detection_time_s"]["B"]
     assert 0.0 < detection <= 0.25
     assert any(t["event"] == "lane_failed" for t in summary["transients"])
+    assert "cpus" not in summary["timing"]  # lane processes share the CPUs with the loop
     lanes = summary["lanes"]
     assert lanes["hosting"] == "process"
     assert lanes["health"] == {"A": "healthy", "B": "failed", "C": "healthy"}
