@@ -99,11 +99,7 @@ def simulated_doublet_fit(
     pending: list[tuple[int, FloatArray]] = []
     q = np.zeros(t.size)
     for k, tk in enumerate(t):
-        pilot = 0.0
-        if start_s <= tk < start_s + half_s:
-            pilot = amplitude_rad
-        elif start_s + half_s <= tk < start_s + 2 * half_s:
-            pilot = -amplitude_rad
+        pilot = doublet_input(tk, start_s, half_s, amplitude_rad)
         if k % fcc_every == 0:
             command = -(design.k @ x)
             command[0] += pilot
@@ -114,6 +110,15 @@ def simulated_doublet_fit(
         q[k] = x[3]
     rows = slice(None, None, 10)
     return measure_mode(t[rows], q[rows], window[0], window[1] - window[0])
+
+
+def doublet_input(t_s: float, start_s: float, half_s: float, amplitude: float) -> float:
+    """A doublet's input at ``t_s``: ``amplitude`` for ``half_s``, then its opposite."""
+    if start_s <= t_s < start_s + half_s:
+        return amplitude
+    if start_s + half_s <= t_s < start_s + 2 * half_s:
+        return -amplitude
+    return 0.0
 
 
 def zeta_of(eigenvalue: complex) -> float:
@@ -195,11 +200,7 @@ def simulated_collective_doublet(
     pending: list[tuple[int, FloatArray]] = []
     w = np.zeros(t.size)
     for k, tk in enumerate(t):
-        pilot = 0.0
-        if start_s <= tk < start_s + half_s:
-            pilot = amplitude_rad
-        elif start_s + half_s <= tk < start_s + 2 * half_s:
-            pilot = -amplitude_rad
+        pilot = doublet_input(tk, start_s, half_s, amplitude_rad)
         if k % fcc_every == 0:
             command = -(design.k @ x)
             command[3] += pilot
