@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 import time
-from collections.abc import Collection
+from collections.abc import Callable, Collection
 from typing import Any
 
 from bench.benchmarks import (
@@ -45,6 +45,26 @@ def _progress(message: str) -> None:
     print(f"hilbench bench: {message}", file=sys.stderr, flush=True)
 
 
+_Measure = Callable[[BenchProfile], list[BenchRow]]
+
+_SECTIONS: dict[str, tuple[Callable[[BenchProfile], str], _Measure]] = {
+    "headroom": (lambda _: "lockstep and raw, real time, start-up", headroom.measure),
+    "throughput": (lambda _: "lockstep", throughput.measure),
+    "codecs": (lambda _: "encode and decode rates", codecs.measure),
+    "memory": (lambda p: f"{p.memory_s:g} s child + idle child", memory.measure),
+    "scaling": (lambda _: "plant rates and lane counts", scaling.measure),
+    "jsbsim": (lambda _: "JSBSim F-16 against its linearisation, lockstep", jsbsim_plant.measure),
+    "mcap": (lambda _: "lockstep and real time, MCAP and live server on vs off", mcap_cost.measure),
+    "garbage": (
+        lambda _: "a stranger on the live buses; real time, with and without",
+        live_garbage.measure,
+    ),
+    "campaign": (lambda _: "local Dask cluster of 2 and of 1, serial baseline", campaign.measure),
+}
+"""Each section but lateness and latency (which share a run): what its progress line says,
+and its measurement."""
+
+
 def run_suite(profile: BenchProfile, only: Collection[str] = SECTIONS) -> list[BenchRow]:
     """The rows of the benchmark table for ``profile``, of the ``only`` sections.
 
@@ -60,43 +80,22 @@ def run_suite(profile: BenchProfile, only: Collection[str] = SECTIONS) -> list[B
     start = time.monotonic()
     rows: list[BenchRow] = []
     summaries: list[dict[str, Any]] = []
+    _progress(f"{profile.name} profile, {len(chosen)} section(s)")
     for index, name in enumerate(chosen, start=1):
         step = f"{index}/{len(chosen)} {name}"
-        if name == "headroom":
-            _progress(f"{profile.name} profile: {step} (lockstep and raw, real time, start-up)")
-            rows += headroom.measure(profile)
-        if name == "throughput":
-            _progress(f"{profile.name} profile: {step} (lockstep)")
-            rows += throughput.measure(profile)
-        elif name == "lateness" or (name == "latency" and not summaries):
-            what = f"{profile.realtime_s:g} s real time x {profile.realtime_repeats}"
-            _progress(f"{step} ({what})")
-            late_rows, summaries = lateness.measure(profile)
-            if name == "lateness":
-                rows += late_rows
-        if name == "latency":
-            _progress(f"{step} (ping-pongs, process lanes in a netns)")
-            rows += latency.measure(profile, summaries)
-        elif name == "codecs":
-            _progress(step)
-            rows += codecs.measure(profile)
-        elif name == "memory":
-            _progress(f"{step} ({profile.memory_s:g} s child + idle child)")
-            rows += memory.measure(profile)
-        elif name == "scaling":
-            _progress(step)
-            rows += scaling.measure(profile)
-        elif name == "jsbsim":
-            _progress(f"{step} (JSBSim F-16 against its linearisation, lockstep)")
-            rows += jsbsim_plant.measure(profile)
-        elif name == "mcap":
-            _progress(f"{step} (lockstep and real time, MCAP and live server on vs off)")
-            rows += mcap_cost.measure(profile)
-        elif name == "garbage":
-            _progress(f"{step} (a stranger on the live buses; real time, with and without)")
-            rows += live_garbage.measure(profile)
-        elif name == "campaign":
-            _progress(f"{step} (local Dask cluster of 2 and of 1, serial baseline)")
-            rows += campaign.measure(profile)
+        if name in ("lateness", "latency"):
+            if name == "lateness" or not summaries:
+                what = f"{profile.realtime_s:g} s real time x {profile.realtime_repeats}"
+                _progress(f"{step} ({what})")
+                late_rows, summaries = lateness.measure(profile)
+                if name == "lateness":
+                    rows += late_rows
+            if name == "latency":
+                _progress(f"{step} (ping-pongs, process lanes in a netns)")
+                rows += latency.measure(profile, summaries)
+            continue
+        describe, measure = _SECTIONS[name]
+        _progress(f"{step} ({describe(profile)})")
+        rows += measure(profile)
     _progress(f"done in {time.monotonic() - start:.0f} s")
     return rows

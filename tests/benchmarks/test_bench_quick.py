@@ -100,3 +100,10 @@ def test_more_realtime_repeats_take_the_lateness_over_more_pairs(tmp_path: Path)
 def test_zero_realtime_repeats_is_refused(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["bench", "--quick", "--realtime-repeats", "0"]) == 2
     assert "--realtime-repeats 0: need at least 1" in capsys.readouterr().err
+
+
+def test_every_section_has_its_measurement() -> None:
+    """A section named in the table but not dispatched would be skipped without a word."""
+    from bench.benchmarks.suite import _SECTIONS
+
+    assert set(_SECTIONS) | {"lateness", "latency"} == set(SECTIONS)
