@@ -250,9 +250,9 @@ def test_resume_reruns_nothing_that_finished(
 
 def test_campaign_runs_open_no_network_link_whatever_the_scenario_says(tmp_path: Path) -> None:
     """The scenario asks for zenoh and the Foxglove live server on a port this test holds,
-    MAVLink telemetry to a UDP socket this test reads and CAN over udp_multicast: a campaign
-    run uses none of them (neither server could bind, the udp_multicast bus refuses outside
-    a netns)."""
+    MAVLink telemetry to a UDP socket this test reads and CAN on a SocketCAN interface that
+    does not exist: a campaign run uses none of them (neither server could bind, and opening
+    that bus would fail the run; a udp_multicast bus here would reach the host's network)."""
     with socket.socket() as held, socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as ground:
         held.bind(("127.0.0.1", 0))
         held.listen()
@@ -264,7 +264,8 @@ def test_campaign_runs_open_no_network_link_whatever_the_scenario_says(tmp_path:
         "links.zenoh.listen" = ["tcp/127.0.0.1:{zenoh_port}"]
         "links.mavlink.enabled" = true
         "links.mavlink.telemetry_url" = "udpout:127.0.0.1:{mavlink_port}"
-        "links.can.interface" = "udp_multicast"
+        "links.can.interface" = "socketcan"
+        "links.can.channels" = {{ A = "hilbench-no0", B = "hilbench-no1", C = "hilbench-no2" }}
         "links.can.log_formats" = ["log"]
         "links.foxglove.enabled" = true
         "links.foxglove.port" = {zenoh_port}
