@@ -14,7 +14,6 @@ import contextlib
 import fcntl
 import os
 import select
-import subprocess
 import time
 from collections.abc import Callable, Mapping
 from typing import IO, Any
@@ -24,10 +23,10 @@ from bench.recording.mcap_setup import WriterSetup
 from bench.recording.signals import FloatRow
 from bench.runner.child_pipe import (
     HelperStoppedError,
-    close_helper_pipes,
     encode_chunk,
     start_helper,
     stop_helper,
+    wait_for_helper,
     write_to_helper,
 )
 
@@ -160,14 +159,9 @@ class RecordingProcess:
             self._send(block=True)
         finally:
             self._stdin.close()
-        try:
-            code = self._process.wait(CLOSE_TIMEOUT_S)
-        except subprocess.TimeoutExpired:
-            self._process.kill()
-            raise self._failure(f"did not finish within {CLOSE_TIMEOUT_S:g} s") from None
-        if code != 0:
-            raise self._failure(f"exited with code {code}")
-        close_helper_pipes(self._process)
+        problem = wait_for_helper(self._process, CLOSE_TIMEOUT_S)
+        if problem is not None:
+            raise self._failure(problem)
 
     def _hand_over_items(self) -> None:
         if self._items:

@@ -15,7 +15,6 @@ import contextlib
 import fcntl
 import os
 import select
-import subprocess
 from collections import deque
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -27,10 +26,10 @@ from bench.recording.errors import RecordingError
 from bench.runner.can_log_writer import FrameRecord
 from bench.runner.child_pipe import (
     HelperStoppedError,
-    close_helper_pipes,
     encode_chunk,
     start_helper,
     stop_helper,
+    wait_for_helper,
     write_to_helper,
 )
 
@@ -167,14 +166,9 @@ class CanLogProcess:
             self.flush()
         finally:
             self._stdin.close()
-        try:
-            code = self._process.wait(CLOSE_TIMEOUT_S)
-        except subprocess.TimeoutExpired:
-            self._process.kill()
-            raise self._failure(f"did not finish within {CLOSE_TIMEOUT_S:g} s") from None
-        if code != 0:
-            raise self._failure(f"exited with code {code}")
-        close_helper_pipes(self._process)
+        problem = wait_for_helper(self._process, CLOSE_TIMEOUT_S)
+        if problem is not None:
+            raise self._failure(problem)
 
     def _hand_over(self, block: bool) -> None:
         """Pickle the packed frames onto the outgoing bytes and write what the pipe takes

@@ -112,6 +112,21 @@ def stop_helper(process: subprocess.Popen[bytes]) -> str:
     return close_helper_pipes(process)
 
 
+def wait_for_helper(process: subprocess.Popen[bytes], timeout_s: float) -> str | None:
+    """Wait up to ``timeout_s`` for a helper whose input has ended: what went wrong (it was
+    killed for taking longer, or it exited with an error), or ``None`` with its outputs
+    closed."""
+    try:
+        code = process.wait(timeout_s)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        return f"did not finish within {timeout_s:g} s"
+    if code != 0:
+        return f"exited with code {code}"
+    close_helper_pipes(process)
+    return None
+
+
 def close_helper_pipes(process: subprocess.Popen[bytes]) -> str:
     """Close an ended helper's outputs; what it said on stderr."""
     said = b""
