@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 from plant.aircraft import Aircraft
 from plant.discrete import zoh_discretise
 from plant.errors import ModelError
+from plant.kinematics import specific_force
 from plant.lateral import lateral_a_b
 from plant.longitudinal import longitudinal_a_b
 from plant.short_period import book_a_b
@@ -213,9 +214,7 @@ class AircraftPlant:
         v, p, r, phi, psi = xs[nl:]
         dv = xds[nl]
         theta = self._th0 + theta_p
-        st, ct = math.sin(theta), math.cos(theta)
-        sp, cp = math.sin(phi), math.cos(phi)
-        az = dw - u0 * q - g * ct * cp
+        ax, ay, az = specific_force((du, dv, dw), (u0, w0), (p, q, r), theta, phi)
         return AircraftState(
             t_s=self._t_s,
             u=u_p,
@@ -229,8 +228,8 @@ class AircraftPlant:
             psi=psi,
             alpha=self._alpha0 + alpha_p,
             beta=v / u0,
-            ax=du + w0 * q + g * st,
-            ay=dv + u0 * r - w0 * p - g * ct * sp,
+            ax=ax,
+            ay=ay,
             az=az,
             nz_g=-az / g,
             surfaces=surfaces,

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 
 from plant.errors import ModelError
+from plant.state import GRAVITY_M_S2
 
 Quaternion = tuple[float, float, float, float]
 
@@ -105,3 +106,23 @@ def rotate_body_to_earth(
     """A body-axis vector expressed in earth axes."""
     _, x, y, z = quaternion_multiply(quaternion_multiply(q, (0.0, *v)), (q[0], -q[1], -q[2], -q[3]))
     return (x, y, z)
+
+
+def specific_force(
+    rates_of_change: tuple[float, float, float],
+    trim_u_w: tuple[float, float],
+    body_rates: tuple[float, float, float],
+    theta: float,
+    phi: float,
+) -> tuple[float, float, float]:
+    """What a body-mounted accelerometer reads (m/s^2, body axes) in the small-perturbation
+    model: the rates of change of the perturbation velocities ``(du, dv, dw)`` about the
+    trim velocities ``(u0, w0)``, the transport terms of the body rates ``(p, q, r)``, less
+    gravity at attitude ``theta``, ``phi`` (``plant/PHYSICS.md``, the specific force)."""
+    du, dv, dw = rates_of_change
+    u0, w0 = trim_u_w
+    p, q, r = body_rates
+    g = GRAVITY_M_S2
+    st, ct = math.sin(theta), math.cos(theta)
+    sp, cp = math.sin(phi), math.cos(phi)
+    return (du + w0 * q + g * st, dv + u0 * r - w0 * p - g * ct * sp, dw - u0 * q - g * ct * cp)

@@ -24,6 +24,7 @@ import numpy as np
 from plant.aircraft import Aircraft
 from plant.aircraft_plant import AircraftPlant, FloatArray
 from plant.errors import ModelError
+from plant.kinematics import specific_force
 from plant.state import GRAVITY_M_S2, AircraftState, Surfaces
 
 _OUTPUT_STATES = ("u", "v", "w", "p", "q", "r", "phi", "theta", "psi")
@@ -70,9 +71,7 @@ class StateSpacePlant(AircraftPlant):
         u0, w0, th0, ph0 = self._trim
         g = GRAVITY_M_S2
         theta, phi = th0 + theta_p, ph0 + phi_p
-        st, ct = math.sin(theta), math.cos(theta)
-        sp, cp = math.sin(phi), math.cos(phi)
-        az = dw - u0 * q - g * ct * cp
+        ax, ay, az = specific_force((du, dv, dw), (u0, w0), (p, q, r), theta, phi)
         forward = u0 > 0.0
         return AircraftState(
             t_s=self._t_s,
@@ -87,8 +86,8 @@ class StateSpacePlant(AircraftPlant):
             psi=psi,
             alpha=math.atan2(w0, u0) + w / u0 if forward else 0.0,
             beta=v / u0 if forward else 0.0,
-            ax=du + w0 * q + g * st,
-            ay=dv + u0 * r - w0 * p - g * ct * sp,
+            ax=ax,
+            ay=ay,
             az=az,
             nz_g=-az / g,
             surfaces=surfaces,
