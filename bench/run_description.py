@@ -31,6 +31,9 @@ from links.mavlink.transport import check_url
 from links.zenoh.session import DEFAULT_ENDPOINT
 from plant.aircraft import Aircraft, load_aircraft, require_actuators
 
+_THREADLESS = frozenset({"inprocess", "virtual", "socketcan", "udp_multicast"})
+"""Bus interfaces whose buses start no thread (python-can's source, 4.x; the bench's own)."""
+
 SEA_LEVEL_DENSITY_KG_M3 = 1.225
 """Air density where the aircraft file gives none (ISA sea level)."""
 
@@ -75,6 +78,13 @@ class RunDescription:
         trim = self.aircraft.trim
         rho = trim.rho_kg_m3 or SEA_LEVEL_DENSITY_KG_M3
         return 0.5 * rho * trim.U0_m_s**2
+
+    @property
+    def opens_threads(self) -> bool:
+        """Whether opening the rig's buses may start threads: zenoh's sessions (CAN over
+        zenoh) and any interface not known to start none, whose threads belong off the
+        real-time loop's CPU (``bench.runner.cpu_split``)."""
+        return any(bus.interface not in _THREADLESS for bus in self.buses.values())
 
     def in_process(self) -> RunDescription:
         """The same run with every lane in the bench process on fresh ``inprocess`` buses and

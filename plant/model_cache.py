@@ -14,6 +14,7 @@ replaced, and a directory that cannot be written means no caching, with a warnin
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
 import importlib.metadata
 import os
@@ -92,11 +93,13 @@ def cached_state_space(
     return matrices
 
 
+@functools.cache  # what is installed does not change under a running process
 def _version(distribution: str) -> str:
     """The installed version of ``distribution``, read without importing it.
 
     From the ``Version`` header of its metadata: ``importlib.metadata.version`` parses the
-    whole file, 6 ms for SciPy's 60 kB (a licence text), on every plant and filter built.
+    whole file, 6 ms for SciPy's 60 kB (a licence text); found once per process (a real-time
+    run builds its rig twice, warm-up and run, with four cached models each).
     """
     try:
         found = importlib.metadata.distribution(distribution)

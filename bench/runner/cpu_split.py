@@ -8,11 +8,13 @@ and a real-time run with its helpers overran 130-200 of 10 000 cycles against 4-
 them, the loop waiting 0.12-0.26 s in the run queue (``summary.timing.run_queue``) against
 0.01 s. So in real time, on a host with two CPUs or more, :class:`CpuSplit` keeps them apart:
 
-* :meth:`CpuSplit.helpers_side` moves the run's thread onto the other CPUs while the run
-  starts its helpers, lane processes and sessions, which inherit that affinity (processes at
-  their start, threads when created);
-* :meth:`CpuSplit.loop_side` then moves it onto the loop's CPU for the cycles, and back to
-  the CPUs it had when the run ends.
+* :meth:`CpuSplit.loop_side` keeps the run's thread on the loop's CPU from the run's start
+  to its end: its own work (the rig's build, the warm-up, the cycles) never shares a CPU with
+  a helper (with the helpers loading their libraries beside it, the default run's build and
+  warm-up took 0.35 s instead of 0.1 s, 2026-12-18);
+* :meth:`CpuSplit.helpers_side` moves it onto the other CPUs while it starts helper
+  processes and zenoh sessions, which inherit that affinity (processes at their start,
+  threads when created), and back.
 
 The loop's CPU is ``[timing] loop_cpu`` or by default the lowest the process may use (on the
 machine traced, the disk's interrupts arrive on the other one); ``[timing] pin_loop = false``
@@ -40,11 +42,10 @@ def allowed_cpus() -> frozenset[int] | None:
 
 @dataclass(frozen=True, slots=True)
 class CpuSplit:
-    """The loop's CPU, the others, and the thread's own CPUs to go back to."""
+    """The loop's CPU and the others."""
 
     loop: int
     others: frozenset[int]
-    original: frozenset[int]
 
     @classmethod
     def choose(cls, loop_cpu: int | None) -> CpuSplit | None:
@@ -55,22 +56,26 @@ class CpuSplit:
         if allowed is None or len(allowed) < 2:
             return None
         loop = min(allowed) if loop_cpu is None or loop_cpu not in allowed else loop_cpu
-        return cls(loop, allowed - {loop}, allowed)
+        return cls(loop, allowed - {loop})
 
     @contextmanager
     def helpers_side(self) -> Iterator[None]:
-        """The calling thread on the other CPUs, back to its own at the end."""
-        os.sched_setaffinity(0, self.others)
-        try:
+        """The calling thread on the other CPUs, back to the CPUs it had at the end."""
+        with _affinity(self.others):
             yield
-        finally:
-            os.sched_setaffinity(0, self.original)
 
     @contextmanager
     def loop_side(self) -> Iterator[None]:
-        """The calling thread on the loop's CPU, back to the other CPUs at the end."""
-        os.sched_setaffinity(0, {self.loop})
-        try:
+        """The calling thread on the loop's CPU, back to the CPUs it had at the end."""
+        with _affinity(frozenset({self.loop})):
             yield
-        finally:
-            os.sched_setaffinity(0, self.others)
+
+
+@contextmanager
+def _affinity(cpus: frozenset[int]) -> Iterator[None]:
+    before = os.sched_getaffinity(0)
+    os.sched_setaffinity(0, cpus)
+    try:
+        yield
+    finally:
+        os.sched_setaffinity(0, before)

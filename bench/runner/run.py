@@ -149,51 +149,57 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
             and hosting is not LaneHosting.PROCESS
             else None
         )
-        if split is not None:  # what the run starts from here inherits the other CPUs
-            stack.enter_context(split.helpers_side())
+        # the run's own work on the loop's CPU; what it starts (processes, zenoh's threads)
+        # on the others, which they keep: a helper loading its libraries must not slow the
+        # rig's build and warm-up any more than the cycles
+        helpers_side = split.helpers_side if split is not None else nullcontext
+        if split is not None:
+            stack.enter_context(split.loop_side())
         denial_log = None  # the hub's access-control refusals, counted from zenoh's log
         if access_control_enabled(scenario.zenoh.security):
             denial_log = stack.enter_context(DenialLog(folder.path / "zenoh.log"))
-        reference, replay_stopped = _transient_reference(description, duration_s, options, stop)
-        if isinstance(reference, ReferenceProcess):
-            stack.callback(reference.close)
-        recording = start_recording(
-            description, folder.path, mcap=options.mcap, foxglove_port=options.foxglove_port
-        )
-        if recording is not None:
-            stack.callback(recording.close)  # after the CAN logs: it gets their last frames
-        can_logs = None  # no CAN log and no recording to feed: no writer process (campaigns)
-        if scenario.can.log_formats or recording is not None:
-            can_logs = CanLogProcess(
-                {
-                    lane: [folder.can_log_path(lane, fmt) for fmt in scenario.can.log_formats]
-                    for lane in description.lanes
-                },
-                tee=None if recording is None else recording.can_chunk,
+        with helpers_side():
+            reference, replay_stopped = _transient_reference(description, duration_s, options, stop)
+            if isinstance(reference, ReferenceProcess):
+                stack.callback(reference.close)
+            recording = start_recording(
+                description, folder.path, mcap=options.mcap, foxglove_port=options.foxglove_port
             )
-            stack.callback(can_logs.close)
+            if recording is not None:
+                stack.callback(recording.close)  # after the CAN logs: it gets their last frames
+            can_logs = None  # no CAN log and no recording to feed: no writer process (campaigns)
+            if scenario.can.log_formats or recording is not None:
+                can_logs = CanLogProcess(
+                    {
+                        lane: [folder.can_log_path(lane, fmt) for fmt in scenario.can.log_formats]
+                        for lane in description.lanes
+                    },
+                    tee=None if recording is None else recording.can_chunk,
+                )
+                stack.callback(can_logs.close)
+            monitor = None
+            if options.zenoh if options.zenoh is not None else scenario.zenoh.enabled:
+                endpoint = options.zenoh_endpoint or scenario.zenoh.listen[0]
+                monitor = MonitorPublisher(scenario.name, endpoint, extra=scenario.zenoh.security)
+                stack.callback(monitor.close)
+            shadow = _shadow(description, duration_s)
+            if shadow is not None:
+                stack.callback(shadow.close)
         sink = None if can_logs is None else can_logs.sink
-        rig = BenchRig(
-            description,
-            clock,
-            frame_sink=sink,
-            lane_log_dir=folder.path,
-            transient_reference=reference,
-        )
+        with helpers_side() if description.opens_threads else nullcontext():
+            rig = BenchRig(
+                description,
+                clock,
+                frame_sink=sink,
+                lane_log_dir=folder.path,
+                transient_reference=reference,
+            )
         stack.callback(rig.close)
         vehicle = None
         if options.mavlink if options.mavlink is not None else scenario.mavlink.enabled:
             url = options.mavlink_url or scenario.mavlink.telemetry_url
             vehicle = VehicleLink(rig, url, folder.tlog_path)
             stack.callback(vehicle.close)
-        monitor = None
-        if options.zenoh if options.zenoh is not None else scenario.zenoh.enabled:
-            endpoint = options.zenoh_endpoint or scenario.zenoh.listen[0]
-            monitor = MonitorPublisher(scenario.name, endpoint, extra=scenario.zenoh.security)
-            stack.callback(monitor.close)
-        shadow = _shadow(rig, duration_s)
-        if shadow is not None:
-            stack.callback(shadow.close)
         row = SignalRow(
             rig.lanes,
             with_nosas=shadow is not None,
@@ -256,8 +262,7 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
         queue_start = RunQueueReading.now()
         try:
             if verdict_override is None:
-                with split.loop_side() if split is not None else nullcontext():
-                    loop.run()
+                loop.run()
         except (KeyboardInterrupt, TerminatedError):
             verdict_override = "interrupted"
         finally:
@@ -344,18 +349,16 @@ def _transient_reference(
         return None, True
 
 
-def _shadow(rig: BenchRig, duration_s: float) -> ShadowProcess | None:
-    """The no-SAS shadow of the rig's run, in its own process, when the scenario compares."""
-    description = rig.description
+def _shadow(description: RunDescription, duration_s: float) -> ShadowProcess | None:
+    """The no-SAS shadow of the run, in its own process, when the scenario compares."""
     scenario = description.scenario
     if not scenario.compare_without_sas:
         return None
     rates = scenario.rates
     record_every = round(rates.plant_hz / rates.record_hz)
     cycles = round(duration_s * rates.plant_hz)
-    job = ShadowJob(
-        scenario.aircraft, scenario.inputs, rig.schedule.dt_s, record_every, cycles // record_every
-    )
+    dt_s = 1.0 / rates.plant_hz
+    job = ShadowJob(scenario.aircraft, scenario.inputs, dt_s, record_every, cycles // record_every)
     return ShadowProcess(job)
 
 

@@ -62,7 +62,8 @@ def test_a_process_started_on_the_helpers_side_runs_off_the_loops_cpu() -> None:
     assert split is not None
     script = "import os; print(sorted(os.sched_getaffinity(0)))"
 
-    def work() -> tuple[set[int], str, set[int], set[int]]:
+    def work() -> tuple[set[int], str, set[int], set[int], set[int], set[int]]:
+        before = set(os.sched_getaffinity(0))
         with split.helpers_side():
             seen_here = set(os.sched_getaffinity(0))
             child = subprocess.run(
@@ -70,13 +71,15 @@ def test_a_process_started_on_the_helpers_side_runs_off_the_loops_cpu() -> None:
             ).stdout
             with split.loop_side():
                 on_loop = set(os.sched_getaffinity(0))
-        return seen_here, child, on_loop, set(os.sched_getaffinity(0))
+            back_here = set(os.sched_getaffinity(0))
+        return seen_here, child, on_loop, back_here, before, set(os.sched_getaffinity(0))
 
-    seen_here, child, on_loop, after = _in_a_thread(work)
+    seen_here, child, on_loop, back_here, before, after = _in_a_thread(work)
     assert seen_here == split.others
     assert child.strip() == str(sorted(split.others))  # inherited by what the run starts
     assert on_loop == {split.loop}
-    assert after == split.original  # the thread has its CPUs back
+    assert back_here == split.others  # each side gives back the CPUs it was entered with
+    assert after == before  # the thread has its CPUs back
 
 
 def test_a_real_time_run_says_where_its_loop_ran(tmp_path: Path) -> None:
