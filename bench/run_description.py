@@ -11,9 +11,10 @@ from __future__ import annotations
 
 import re
 import uuid
-from dataclasses import dataclass, replace
 
 import can
+import msgspec
+from msgspec.structs import replace
 
 from bench.errors import ScenarioError
 from bench.fcc.architecture import Architecture
@@ -38,8 +39,7 @@ SEA_LEVEL_DENSITY_KG_M3 = 1.225
 """Air density where the aircraft file gives none (ISA sea level)."""
 
 
-@dataclass(frozen=True, slots=True)
-class RunDescription:
+class RunDescription(msgspec.Struct, frozen=True):
     """One run of a scenario: what it flies, with which FCC, on which buses, in which mode.
 
     ``buses`` is the bench-side bus of each lane; for lanes in the bench process the FCC side

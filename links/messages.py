@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import msgspec
 
 from plant.state import AhrsSample, Surfaces
 
 __all__ = ["AhrsSample", "SurfaceCommand"]
 
 
-@dataclass(frozen=True, slots=True)
-class SurfaceCommand:
+class SurfaceCommand(msgspec.Struct, frozen=True):
     """Surface demand from one FCC lane.
 
     ``surfaces`` holds the lane's demanded positions (rad, see ``plant.state`` for signs).

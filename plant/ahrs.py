@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass, field
 
+import msgspec
 import numpy as np
 
 from plant.errors import ModelError
@@ -36,8 +36,7 @@ FAULT_KINDS = ("hardover", "stuck", "drift", "noise", "dropout", "delay", "inter
 _ANGLES = ("phi", "theta", "psi", "beta")
 
 
-@dataclass(frozen=True, slots=True)
-class AhrsLaneConfig:
+class AhrsLaneConfig(msgspec.Struct, frozen=True):
     """Error model of one lane (SI: rad, rad/s, m/s^2, s, Hz)."""
 
     rate_noise_rad_s: float = 0.001
@@ -59,8 +58,7 @@ class AhrsLaneConfig:
             raise ModelError(f"AHRS latency must not be negative, got {self.latency_s!r}")
 
 
-@dataclass(frozen=True, slots=True)
-class SensorFault:
+class SensorFault(msgspec.Struct, frozen=True):
     """One fault on one signal (or ``"*"``) from ``start_s`` for ``duration_s`` (None: latched).
 
     ``magnitude`` by kind: hardover -> the forced value; stuck -> unused (frozen at the last
@@ -92,10 +90,9 @@ class SensorFault:
         return self.signal in ("*", signal)
 
 
-@dataclass(slots=True)
-class _Measurement:
+class _Measurement(msgspec.Struct):
     t_s: float
-    values: dict[str, float] = field(default_factory=dict)
+    values: dict[str, float] = msgspec.field(default_factory=dict)
     quaternion: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
 
 

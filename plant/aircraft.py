@@ -17,10 +17,11 @@ import math
 import os
 import tomllib
 from collections.abc import Mapping
-from dataclasses import dataclass, fields
 from pathlib import Path
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
+
+import msgspec
 
 from plant.errors import AircraftConfigError, ModelError
 from plant.state_space_model import StateSpaceModel
@@ -34,8 +35,7 @@ SURFACES = ("eta", "xi", "zeta")
 CONFIGS_ENV = "HILBENCH_CONFIGS"
 
 
-@dataclass(frozen=True, slots=True)
-class MassProperties:
+class MassProperties(msgspec.Struct, frozen=True):
     """Mass (kg) and principal moments of inertia (kg m^2)."""
 
     m_kg: float
@@ -44,8 +44,7 @@ class MassProperties:
     Iz_kgm2: float
 
 
-@dataclass(frozen=True, slots=True)
-class Trim:
+class Trim(msgspec.Struct, frozen=True):
     """Trimmed flight condition the perturbation models linearise about."""
 
     U0_m_s: float
@@ -55,8 +54,7 @@ class Trim:
     phi0_rad: float = 0.0
 
 
-@dataclass(frozen=True, slots=True)
-class LongitudinalDerivatives:
+class LongitudinalDerivatives(msgspec.Struct, frozen=True):
     """Dimensional longitudinal derivatives, SI, body axes (PHYSICS.md 3.34-3.36)."""
 
     Xu: float = 0.0
@@ -73,8 +71,7 @@ class LongitudinalDerivatives:
     Meta: float = 0.0
 
 
-@dataclass(frozen=True, slots=True)
-class LateralDerivatives:
+class LateralDerivatives(msgspec.Struct, frozen=True):
     """Dimensional lateral derivatives, SI, body axes (PHYSICS.md 3.37-3.39).
 
     Standard convention: ``v`` positive to starboard, so ``Nv > 0`` is weathercock-stable and
@@ -95,8 +92,7 @@ class LateralDerivatives:
     Nzeta: float = 0.0
 
 
-@dataclass(frozen=True, slots=True)
-class ShortPeriodBook:
+class ShortPeriodBook(msgspec.Struct, frozen=True):
     """A stated short-period pitch-rate response ``q/eta = K (1 + T2 s) / (s^2 + A1 s + A2)``."""
 
     K: float
@@ -105,8 +101,7 @@ class ShortPeriodBook:
     A2: float
 
 
-@dataclass(frozen=True, slots=True)
-class ActuatorSpec:
+class ActuatorSpec(msgspec.Struct, frozen=True):
     """A PCU: first-order lag ``tau_s`` with position and rate limits (rad, rad/s)."""
 
     tau_s: float
@@ -114,8 +109,7 @@ class ActuatorSpec:
     rate_limit_rad_s: float
 
 
-@dataclass(frozen=True, slots=True)
-class Aircraft:
+class Aircraft(msgspec.Struct, frozen=True):
     """One aircraft at one flight condition.
 
     ``longitudinal`` is ``None`` when the file gives the book form ``[short_period]`` instead
@@ -265,9 +259,11 @@ _TOP_KEYS = (
 )
 
 
-def _derivatives(reader: _Reader, data: Mapping[str, Any], key: str, cls: type[Any]) -> Any:
+def _derivatives(
+    reader: _Reader, data: Mapping[str, Any], key: str, cls: type[msgspec.Struct]
+) -> Any:
     table = reader.table(data, key, required=True)
-    names = tuple(f.name for f in fields(cls))
+    names = cls.__struct_fields__
     reader.known(table, f"{key}.", names)
     return cls(**{name: reader.number(table, f"{key}.", name, 0.0) for name in names})
 

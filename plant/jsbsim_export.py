@@ -9,7 +9,6 @@ came from and what the bench's schema could not hold.
 from __future__ import annotations
 
 import math
-from dataclasses import fields
 
 from plant.aircraft import Aircraft
 from plant.errors import ModelError
@@ -63,12 +62,13 @@ def linear_aircraft_toml(aircraft: Aircraft) -> str:
         "[longitudinal]",
     ]
     lines += [
-        f"{f.name} = {_number(getattr(aircraft.longitudinal, f.name))}"
-        for f in fields(aircraft.longitudinal)
+        f"{name} = {_number(getattr(aircraft.longitudinal, name))}"
+        for name in aircraft.longitudinal.__struct_fields__
     ]
     lines += ["", "[lateral]"]
     lines += [
-        f"{f.name} = {_number(getattr(aircraft.lateral, f.name))}" for f in fields(aircraft.lateral)
+        f"{name} = {_number(getattr(aircraft.lateral, name))}"
+        for name in aircraft.lateral.__struct_fields__
     ]
     for surface, spec_act in aircraft.actuators.items():
         lines += [

@@ -25,9 +25,10 @@ import tempfile
 import xml.etree.ElementTree as ET
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
+
+import msgspec
 
 from plant.errors import AircraftConfigError
 from plant.jsbsim_model import JsbsimSpec
@@ -55,8 +56,7 @@ def bench_position_property(model_property: str) -> str:
     return f"hilbench/position/{model_property}"
 
 
-@dataclass(frozen=True, slots=True)
-class TrimmedModel:
+class TrimmedModel(msgspec.Struct, frozen=True):
     """A JSBSim model trimmed at the file's condition with the bench driving its surfaces.
 
     ``trim_positions`` are the mapped properties' values at the trim (model signs, rad).

@@ -26,9 +26,9 @@ longitudinal-lateral cross terms (zero at a symmetric trim).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+import msgspec
 import numpy as np
 from numpy.typing import NDArray
 
@@ -77,8 +77,7 @@ _DERIVATIVES = (
 )
 
 
-@dataclass(frozen=True, slots=True)
-class Linearisation:
+class Linearisation(msgspec.Struct, frozen=True):
     """``x' = A x + B u`` about the trim, ``x`` = perturbations of :data:`STATE_NAMES`.
 
     ``x0`` holds the trimmed absolute values (m/s, rad/s, rad). ``mass`` is the model's mass

@@ -18,10 +18,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
+
+import msgspec
 
 if TYPE_CHECKING:
     from plant.aircraft import _Reader
@@ -31,8 +32,7 @@ JSBSIM_SURFACES = ("eta", "xi", "zeta")
 """The bench's surfaces (tailplane/elevator, aileron, rudder), each mapped to a property."""
 
 
-@dataclass(frozen=True, slots=True)
-class FlightCondition:
+class FlightCondition(msgspec.Struct, frozen=True):
     """Level flight at ``altitude_m`` (above sea level) and ``tas_m_s`` or ``mach``."""
 
     altitude_m: float
@@ -41,8 +41,7 @@ class FlightCondition:
     heading_deg: float = 0.0
 
 
-@dataclass(frozen=True, slots=True)
-class SurfaceMapping:
+class SurfaceMapping(msgspec.Struct, frozen=True):
     """One bench surface driven onto one model property (rad), ``sign`` = +1 or -1."""
 
     surface: str
@@ -50,8 +49,7 @@ class SurfaceMapping:
     sign: float
 
 
-@dataclass(frozen=True, slots=True)
-class JsbsimSpec:
+class JsbsimSpec(msgspec.Struct, frozen=True):
     """What the file says about the model: where it is, the condition and the mapping."""
 
     model: str
@@ -64,8 +62,7 @@ class JsbsimSpec:
     """Properties set before the trim (gear up, engines running, ...), in file order."""
 
 
-@dataclass(frozen=True, slots=True)
-class JsbsimModel:
+class JsbsimModel(msgspec.Struct, frozen=True):
     """A loaded JSBSim aircraft: its file's spec and its linearisation at the trim."""
 
     spec: JsbsimSpec

@@ -11,9 +11,9 @@ the pure-yaw case; with the nose yawed right by ``psi`` on an unchanged path the
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+import msgspec
 import numpy as np
 from numpy.typing import NDArray
 
@@ -79,8 +79,7 @@ def lateral_state_space(
     return control.ss(a, b, np.eye(n), np.zeros((n, 2)))
 
 
-@dataclass(frozen=True, slots=True)
-class PureRoll:
+class PureRoll(msgspec.Struct, frozen=True):
     """Roll about x alone (PHYSICS.md section 6): ``p/xi = (Lxi/-Lp) / (1 + T_R s)``."""
 
     T_R_s: float
@@ -101,8 +100,7 @@ def pure_roll(mass: MassProperties, d: LateralDerivatives) -> PureRoll:
     return PureRoll(T_R_s=mass.Ix_kgm2 / -d.Lp, p_ss_per_xi=d.Lxi / -d.Lp)
 
 
-@dataclass(frozen=True, slots=True)
-class PureYaw:
+class PureYaw(msgspec.Struct, frozen=True):
     """Yaw about z alone: ``Iz psi'' - Nr psi' + Nv U0 psi = 0`` (v = -U0 psi)."""
 
     wn_rad_s: float

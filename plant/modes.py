@@ -10,8 +10,8 @@ integrators such as theta in the constant-speed book model) are not modes and ar
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
+import msgspec
 import numpy as np
 
 from plant.aircraft import Aircraft
@@ -22,8 +22,7 @@ from plant.short_period import book_a_b
 _ZERO = 1e-9
 
 
-@dataclass(frozen=True, slots=True)
-class Mode:
+class Mode(msgspec.Struct, frozen=True):
     """One mode: its eigenvalues and the figures an engineer reads off them.
 
     ``wn_rad_s``/``zeta`` belong to second-order modes (None for first-order ones and for a

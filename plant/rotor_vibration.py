@@ -11,22 +11,21 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
 from types import MappingProxyType
+
+import msgspec
 
 from plant.errors import ModelError
 
 
-@dataclass(frozen=True, slots=True)
-class LaneShift:
+class LaneShift(msgspec.Struct, frozen=True):
     """One lane's amplitude scale and extra phase (rad) of a harmonic."""
 
     scale: float = 1.0
     phase_rad: float = 0.0
 
 
-@dataclass(frozen=True, slots=True)
-class RotorHarmonic:
+class RotorHarmonic(msgspec.Struct, frozen=True):
     """Harmonic ``multiple`` x blade passage: amplitudes per axis (rad/s for ``p, q, r``, rad
     for ``phi, theta``), phase, and lane shifts (lanes not named use scale 1, phase 0)."""
 
@@ -34,15 +33,14 @@ class RotorHarmonic:
     rate_rad_s: tuple[float, float, float] = (0.0, 0.0, 0.0)
     attitude_rad: tuple[float, float] = (0.0, 0.0)
     phase_rad: float = 0.0
-    lanes: Mapping[str, LaneShift] = field(default_factory=lambda: MappingProxyType({}))
+    lanes: Mapping[str, LaneShift] = msgspec.field(default_factory=lambda: MappingProxyType({}))
 
     def __post_init__(self) -> None:
         if self.multiple < 1:
             raise ModelError(f"rotor harmonic multiple must be >= 1, got {self.multiple!r}")
 
 
-@dataclass(frozen=True, slots=True)
-class RotorVibration:
+class RotorVibration(msgspec.Struct, frozen=True):
     """The rotor (blades, speed in rad/s) and the harmonics it puts on the AHRS."""
 
     blades: int
@@ -75,8 +73,7 @@ class RotorVibration:
         return LaneRotorVibration(tuple(terms))
 
 
-@dataclass(frozen=True, slots=True)
-class LaneRotorVibration:
+class LaneRotorVibration(msgspec.Struct, frozen=True):
     """One lane's harmonics: ``(omega rad/s, phase rad, (p, q, r, phi, theta) amplitudes)``."""
 
     terms: tuple[tuple[float, float, tuple[float, ...]], ...]

@@ -10,9 +10,9 @@ stabilising effects; from the signed body-axis derivatives of ``plant.aircraft``
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+import msgspec
 import numpy as np
 from numpy.typing import NDArray
 
@@ -23,8 +23,7 @@ if TYPE_CHECKING:
     import control
 
 
-@dataclass(frozen=True, slots=True)
-class ShortPeriodCoefficients:
+class ShortPeriodCoefficients(msgspec.Struct, frozen=True):
     """``K, T1, T2, A1, A2`` of the short-period pitch-rate response, with derived figures."""
 
     K: float
@@ -165,8 +164,7 @@ def alpha_over_eta(book: ShortPeriodBook) -> control.TransferFunction:
     return control.tf([book.K * book.T2_s], [1.0, book.A1, book.A2])
 
 
-@dataclass(frozen=True, slots=True)
-class RateDamperDesign:
+class RateDamperDesign(msgspec.Struct, frozen=True):
     """A pitch-rate damper ``eta = delta - G_q q`` and what it gives (PHYSICS.md section 8)."""
 
     gearing: float
@@ -204,8 +202,7 @@ def rate_damper_gearing_for_damping(book: ShortPeriodBook, zeta: float) -> RateD
     return RateDamperDesign(gearing=gearing, closed_loop=closed, loop_gain=k * gearing / a2)
 
 
-@dataclass(frozen=True, slots=True)
-class AllMovingTailDerivation:
+class AllMovingTailDerivation(msgspec.Struct, frozen=True):
     """The seed's section 3.5.5 derivation of the short-period derivatives from trim data."""
 
     Z_alpha: float

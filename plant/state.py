@@ -15,14 +15,13 @@ printed signs):
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import msgspec
 
 GRAVITY_M_S2 = 9.80665
 """Standard gravity used for load factors and g units on the wire."""
 
 
-@dataclass(frozen=True, slots=True)
-class Surfaces:
+class Surfaces(msgspec.Struct, frozen=True):
     """Control-surface positions (or commands) in radians; ``collective_rad`` only moves on
     an aircraft with a collective actuator."""
 
@@ -32,8 +31,7 @@ class Surfaces:
     collective_rad: float = 0.0
 
 
-@dataclass(frozen=True, slots=True)
-class AircraftState:
+class AircraftState(msgspec.Struct, frozen=True):
     """Plant truth at one instant: perturbations from trim plus derived quantities.
 
     ``u, w, v`` are velocity perturbations (m/s), ``p, q, r`` body rates (rad/s),
@@ -62,8 +60,7 @@ class AircraftState:
     surfaces: Surfaces
 
 
-@dataclass(frozen=True, slots=True)
-class AhrsSample:
+class AhrsSample(msgspec.Struct, frozen=True):
     """What one AHRS lane reports at one sample instant.
 
     ``seq`` counts the lane's samples from 0 and is what latency tracing follows through the

@@ -28,10 +28,10 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import msgspec
 import numpy as np
 from numpy.typing import NDArray
 
@@ -61,8 +61,7 @@ DEFAULT_CHANNEL_INPUTS = {
 _STATE_SPACE_KEYS = ("states", "inputs", "A", "B", "channels")
 
 
-@dataclass(frozen=True, slots=True)
-class StateSpaceModel:
+class StateSpaceModel(msgspec.Struct, frozen=True):
     """``x' = A x + B u`` about trim, states and inputs by name.
 
     ``channel_inputs`` maps each bench channel to the index of the input it drives (channels

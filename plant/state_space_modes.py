@@ -12,8 +12,7 @@ or an integrator (zero).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
+import msgspec
 import numpy as np
 
 from plant.modes import Mode, make_mode
@@ -33,8 +32,7 @@ _SHARE = 0.2
 _ZERO = 1e-9
 
 
-@dataclass(frozen=True, slots=True)
-class NamedMode:
+class NamedMode(msgspec.Struct, frozen=True):
     """A mode with the participation (0-1, summing to 1) of each motion in it."""
 
     mode: Mode

@@ -10,7 +10,8 @@ floor under the rig's own.
 from __future__ import annotations
 
 import time
-from dataclasses import replace
+
+from msgspec.structs import replace
 
 from bench.benchmarks.rig_runs import DEFAULT_SCENARIO
 from bench.fcc.lane import FccLane

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import msgspec
 
 
-@dataclass(frozen=True, slots=True)
-class BenchProfile:
+class BenchProfile(msgspec.Struct, frozen=True):
     """Durations (s) and repeat counts; medians are taken over ``repeats``."""
 
     name: str

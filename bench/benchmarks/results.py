@@ -9,14 +9,15 @@ import platform
 import sys
 import time
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
 from typing import Any
+
+import msgspec
+from msgspec.structs import asdict
 
 OK = "ok"
 
 
-@dataclass(frozen=True, slots=True)
-class BenchRow:
+class BenchRow(msgspec.Struct, frozen=True):
     """A bench figure next to its same-run baseline; ``ratio`` is bench / baseline.
 
     ``met`` is ``None`` when the issue gives no target; ``status`` is ``"ok"`` or says why the

@@ -9,10 +9,11 @@ from __future__ import annotations
 import json
 import sys
 from contextlib import ExitStack
-from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
+
+import msgspec
 
 from bench.campaign.engine import CampaignProgress, dask_client, progress_bar, run_jobs
 from bench.campaign.errors import CampaignError
@@ -26,8 +27,7 @@ EXIT_ALL_EXPECTED = 0
 EXIT_SOME_NOT = 1
 
 
-@dataclass(frozen=True, slots=True)
-class CampaignOptions:
+class CampaignOptions(msgspec.Struct, frozen=True):
     """The command line's choices."""
 
     workers: int | None = None
@@ -40,8 +40,7 @@ class CampaignOptions:
     report: bool = True
 
 
-@dataclass(slots=True)
-class CampaignOutcome:
+class CampaignOutcome(msgspec.Struct):
     """What a campaign produced: its record (``campaign.json``), rows, folder, exit code."""
 
     record: dict[str, Any]

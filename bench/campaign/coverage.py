@@ -6,8 +6,9 @@ Kept apart from the HTML so a test can check the report's figures against the ro
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass, field
 from typing import Any
+
+import msgspec
 
 OUTCOMES = ("detected", "undetected", "unexpected", "error")
 CONFIDENCE = 0.95
@@ -23,13 +24,12 @@ def outcome(row: Mapping[str, Any]) -> str:
     return "detected" if row["detected"] else "undetected"
 
 
-@dataclass(slots=True)
-class CoverageMatrix:
+class CoverageMatrix(msgspec.Struct):
     """Fault kind x (lane, signal): how many runs of each outcome."""
 
-    kinds: list[str] = field(default_factory=list)
-    columns: list[tuple[str, str]] = field(default_factory=list)
-    cells: dict[tuple[str, str, str], dict[str, int]] = field(default_factory=dict)
+    kinds: list[str] = msgspec.field(default_factory=list)
+    columns: list[tuple[str, str]] = msgspec.field(default_factory=list)
+    cells: dict[tuple[str, str, str], dict[str, int]] = msgspec.field(default_factory=dict)
 
     def cell(self, kind: str, lane: str, signal: str) -> dict[str, int]:
         """The counts of one cell (zeros where no run was)."""
@@ -51,8 +51,7 @@ def coverage_matrix(rows: Iterable[Mapping[str, Any]]) -> CoverageMatrix:
     return matrix
 
 
-@dataclass(frozen=True, slots=True)
-class FalseAlarms:
+class FalseAlarms(msgspec.Struct, frozen=True):
     """Healthy runs (no fault scheduled) with a failure event: count, runs, upper bound."""
 
     alarms: int

@@ -18,9 +18,10 @@ import signal
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from typing import Any
+
+import msgspec
 
 from bench.campaign.folder import CampaignFolder
 from bench.campaign.plan import RunJob
@@ -37,8 +38,7 @@ class ClusterError(BenchError):
     """The scheduler cannot be reached or has no workers (exit 2 from the CLI)."""
 
 
-@dataclass(slots=True)
-class EngineInfo:
+class EngineInfo(msgspec.Struct):
     """Which engine ran the campaign, for ``campaign.json``."""
 
     engine: str
@@ -60,8 +60,7 @@ class EngineInfo:
         }
 
 
-@dataclass(slots=True)
-class CampaignProgress:
+class CampaignProgress(msgspec.Struct):
     """Counts of the campaign so far."""
 
     total: int
@@ -71,7 +70,7 @@ class CampaignProgress:
     unexpected: int = 0
     errors: int = 0
     interrupted: bool = False
-    started: str = field(default_factory=lambda: datetime.now(UTC).isoformat())
+    started: str = msgspec.field(default_factory=lambda: datetime.now(UTC).isoformat())
     ended: str | None = None
 
     def count(self, row: dict[str, Any]) -> None:

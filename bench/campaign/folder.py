@@ -17,9 +17,10 @@ import io
 import json
 import os
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
+
+import msgspec
 
 from bench.campaign.errors import CampaignError
 from bench.recording.atomic import write_text_atomic
@@ -56,8 +57,7 @@ def read_rows(path: Path) -> list[dict[str, Any]]:
     return rows
 
 
-@dataclass(slots=True)
-class CampaignFolder:
+class CampaignFolder(msgspec.Struct):
     """An open campaign folder; rows are appended with :meth:`append` (see the module)."""
 
     path: Path

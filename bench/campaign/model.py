@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
 from enum import StrEnum
 from pathlib import Path
 from typing import Any
+
+import msgspec
 
 from bench.campaign.dotted import get_path
 
@@ -19,8 +20,7 @@ class Method(StrEnum):
     LATIN_HYPERCUBE = "latin_hypercube"
 
 
-@dataclass(frozen=True, slots=True)
-class Axis:
+class Axis(msgspec.Struct, frozen=True):
     """One scenario key that varies, by dotted path.
 
     ``values`` are the discrete values: a list axis's own, or a range's with ``num`` or
@@ -49,8 +49,7 @@ class Axis:
         return round(value) if self.integer else value
 
 
-@dataclass(frozen=True, slots=True)
-class Combination:
+class Combination(msgspec.Struct, frozen=True):
     """Full grid of the axes' values, or ``n`` seeded random or Latin-hypercube samples."""
 
     method: Method = Method.GRID
@@ -58,8 +57,7 @@ class Combination:
     seed: int = 0
 
 
-@dataclass(frozen=True, slots=True)
-class Condition:
+class Condition(msgspec.Struct, frozen=True):
     """A test on one axis's value: equal to one of ``equals``, and/or within bounds."""
 
     path: str
@@ -87,8 +85,7 @@ class Condition:
         )
 
 
-@dataclass(frozen=True, slots=True)
-class Expectation:
+class Expectation(msgspec.Struct, frozen=True):
     """What a run is expected to show; ``None`` is not judged.
 
     ``detected``: every scheduled fault's lane declared failed (``detected_within_s``: each
@@ -118,19 +115,17 @@ class Expectation:
         return ", ".join(parts) or "any"
 
 
-@dataclass(frozen=True, slots=True)
-class ExpectCase:
+class ExpectCase(msgspec.Struct, frozen=True):
     """An expectation for the runs whose axes meet every condition."""
 
     conditions: tuple[Condition, ...]
     expectation: Expectation
 
 
-@dataclass(frozen=True, slots=True)
-class Expectations:
+class Expectations(msgspec.Struct, frozen=True):
     """The first matching case's expectation, else the default."""
 
-    default: Expectation = field(default_factory=Expectation)
+    default: Expectation = msgspec.field(default_factory=Expectation)
     cases: tuple[ExpectCase, ...] = ()
 
     def for_run(self, scenario: Mapping[str, Any]) -> Expectation:
@@ -143,8 +138,7 @@ class Expectations:
         return self.default
 
 
-@dataclass(frozen=True, slots=True)
-class Campaign:
+class Campaign(msgspec.Struct, frozen=True):
     """A validated campaign file."""
 
     name: str

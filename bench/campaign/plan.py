@@ -17,9 +17,10 @@ import itertools
 import json
 import tomllib
 from collections.abc import Mapping
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+import msgspec
 
 from bench.campaign.dotted import DottedPathError, with_values
 from bench.campaign.errors import CampaignError
@@ -46,8 +47,7 @@ SELF_CONTAINED: dict[str, Any] = {
 """What every campaign run is, whatever its scenario says (see the module docstring)."""
 
 
-@dataclass(frozen=True, slots=True)
-class RunJob:
+class RunJob(msgspec.Struct, frozen=True):
     """One run as a Dask task carries it: texts and values, no paths of the client's.
 
     ``values`` are every key set on the base scenario (``[set]``, the axes, then
@@ -69,8 +69,7 @@ class RunJob:
         return with_values(tomllib.loads(self.scenario_text), self.values)
 
 
-@dataclass(frozen=True, slots=True)
-class CampaignPlan:
+class CampaignPlan(msgspec.Struct, frozen=True):
     """The campaign and its runs in order."""
 
     campaign: Campaign

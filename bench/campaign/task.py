@@ -17,9 +17,10 @@ import socket
 import tempfile
 import time
 import traceback
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+import msgspec
 
 from bench.campaign.model import Expectation
 from bench.campaign.plan import RunJob
@@ -33,12 +34,11 @@ WARM_IMPORTS = "hilbench-warm-imports"
 KEPT_FILES = ("summary.json", "signals.csv", "events.jsonl")
 
 
-@dataclass(slots=True)
-class RunResult:
+class RunResult(msgspec.Struct):
     """A finished run: its row and, when it is kept, its folder's files by name."""
 
     row: dict[str, Any]
-    files: dict[str, bytes] = field(default_factory=dict)
+    files: dict[str, bytes] = msgspec.field(default_factory=dict)
 
 
 def run_job(job: RunJob, replays: ReplayCache | None = None) -> RunResult:

@@ -38,7 +38,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Measure the rows, print the table (and machine), optionally write JSON; exit 0 (2 on a
     bad ``--only`` or ``--realtime-repeats``)."""
-    from dataclasses import replace
+    from msgspec.structs import replace
 
     from bench.benchmarks import FULL, QUICK, machine_info, render_table, run_suite
     from bench.benchmarks.results import host_speed_s

@@ -9,11 +9,13 @@ second". The ``[fcc]`` table of a scenario uses degrees and Hz at the edge and i
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
 from enum import StrEnum
 from pathlib import Path
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
+
+import msgspec
+from msgspec.structs import replace
 
 from bench.errors import FccConfigError
 from bench.fcc.architecture import Architecture
@@ -52,8 +54,7 @@ class ScheduleMode(StrEnum):
     STEP = "step"
 
 
-@dataclass(frozen=True, slots=True)
-class GainSchedule:
+class GainSchedule(msgspec.Struct, frozen=True):
     """Gearing against dynamic pressure: 1 to 3 breakpoints, ``qbar_pa`` strictly increasing."""
 
     qbar_pa: tuple[float, ...]
@@ -98,8 +99,7 @@ class GainSchedule:
         return replace(self, gains_s=tuple(gains))
 
 
-@dataclass(frozen=True, slots=True)
-class NotchConfig:
+class NotchConfig(msgspec.Struct, frozen=True):
     """Structural notch ``(s² + 2 d ζ ω s + ω²) / (s² + 2 ζ ω s + ω²)``.
 
     ``freq_rad_s`` is the centre ω, ``width_rad_s`` the bandwidth ``2 ζ ω`` of the pole pair,
@@ -117,12 +117,11 @@ class NotchConfig:
             raise _invalid("notch.depth", f"must lie strictly between 0 and 1, got {self.depth!r}")
 
 
-@dataclass(frozen=True, slots=True)
-class PitchLawConfig:
+class PitchLawConfig(msgspec.Struct, frozen=True):
     """Pitch rate damper ``eta = delta_pilot − G_q(qbar) q``; ``authority_rad`` limits the SAS
     contribution (0.5° of tailplane is worth ±0.5 g on the combat aircraft)."""
 
-    schedule: GainSchedule = field(default_factory=lambda: GainSchedule.constant(0.12))
+    schedule: GainSchedule = msgspec.field(default_factory=lambda: GainSchedule.constant(0.12))
     authority_rad: float = math.radians(0.5)
     notch: NotchConfig | None = None
 
@@ -130,8 +129,7 @@ class PitchLawConfig:
         _check_positive("laws.pitch.authority", self.authority_rad)
 
 
-@dataclass(frozen=True, slots=True)
-class RollLawConfig:
+class RollLawConfig(msgspec.Struct, frozen=True):
     """Roll rate damper ``xi = delta_pilot − G_p p``."""
 
     gain_s: float = 0.1
@@ -143,8 +141,7 @@ class RollLawConfig:
         _check_positive("laws.roll.authority", self.authority_rad)
 
 
-@dataclass(frozen=True, slots=True)
-class YawLawConfig:
+class YawLawConfig(msgspec.Struct, frozen=True):
     """Yaw damper ``zeta = delta_pilot − G_r BP(s) r`` with the band-pass
     ``BP(s) = s / (s + ω_w) · ω_c / (s + ω_c)``: the washout ω_w blocks a steady turn rate, the
     cut-off ω_c removes high-frequency noise, the Dutch-roll frequency sits between them."""
@@ -167,13 +164,12 @@ class YawLawConfig:
             )
 
 
-@dataclass(frozen=True, slots=True)
-class ControlLawConfig:
+class ControlLawConfig(msgspec.Struct, frozen=True):
     """The three dampers of one lane."""
 
-    pitch: PitchLawConfig = field(default_factory=PitchLawConfig)
-    roll: RollLawConfig = field(default_factory=RollLawConfig)
-    yaw: YawLawConfig = field(default_factory=YawLawConfig)
+    pitch: PitchLawConfig = msgspec.field(default_factory=PitchLawConfig)
+    roll: RollLawConfig = msgspec.field(default_factory=RollLawConfig)
+    yaw: YawLawConfig = msgspec.field(default_factory=YawLawConfig)
     helicopter: HeliSasConfig | None = None
     """The helicopter SAS (``bench.fcc.heli_sas``) flies instead of the dampers when set."""
 
@@ -196,15 +192,16 @@ def _default_thresholds() -> MappingProxyType[str, float]:
     return MappingProxyType({signal: math.radians(3.0) for signal in SENSOR_SIGNALS})
 
 
-@dataclass(frozen=True, slots=True)
-class MonitorConfig:
+class MonitorConfig(msgspec.Struct, frozen=True):
     """Cross-lane sensor monitor: a lane miscompares when it differs from the voted value (or,
     with two lanes, from the other) by more than ``thresholds_rad_s[signal]``; a failure is
     declared after ``persistence`` consecutive miscompares (a missing sample counts as one).
     ``nz_threshold_g`` is the normal load factor's, monitored where a law flies on it (the
     helicopter's collective law)."""
 
-    thresholds_rad_s: MappingProxyType[str, float] = field(default_factory=_default_thresholds)
+    thresholds_rad_s: MappingProxyType[str, float] = msgspec.field(
+        default_factory=_default_thresholds
+    )
     persistence: int = 5
     nz_threshold_g: float = 0.2
 
@@ -220,8 +217,7 @@ class MonitorConfig:
             )
 
 
-@dataclass(frozen=True, slots=True)
-class OutputMonitorConfig:
+class OutputMonitorConfig(msgspec.Struct, frozen=True):
     """Output monitor: lane commands against each other (``command_threshold_rad``) and the
     measured surface against a first-order model of the PCU fed with the mechanism's demand
     (``actuator_threshold_rad``, model lag ``actuator_tau_s``), with a persistence count."""
@@ -241,14 +237,13 @@ class OutputMonitorConfig:
             )
 
 
-@dataclass(frozen=True, slots=True)
-class RedundancyConfig:
+class RedundancyConfig(msgspec.Struct, frozen=True):
     """Architecture, monitors, how long a passive failure holds before reversion to manual
     (``passive_hold_s``) and how fast the SAS contribution is faded out then (``fade_s``)."""
 
     architecture: Architecture = Architecture.TRIPLEX
-    monitor: MonitorConfig = field(default_factory=MonitorConfig)
-    output_monitor: OutputMonitorConfig = field(default_factory=OutputMonitorConfig)
+    monitor: MonitorConfig = msgspec.field(default_factory=MonitorConfig)
+    output_monitor: OutputMonitorConfig = msgspec.field(default_factory=OutputMonitorConfig)
     passive_hold_s: float = 0.5
     fade_s: float = 1.0
 
@@ -257,8 +252,7 @@ class RedundancyConfig:
         _check_non_negative("redundancy.fade_s", self.fade_s)
 
 
-@dataclass(frozen=True, slots=True)
-class TransientLimits:
+class TransientLimits(msgspec.Struct, frozen=True):
     """Window after an event over which peaks are taken, and the allowed peak changes."""
 
     window_s: float = 2.0
@@ -274,13 +268,12 @@ class TransientLimits:
             _check_positive(f"transients.{name}", getattr(self, name))
 
 
-@dataclass(frozen=True, slots=True)
-class FccConfig:
+class FccConfig(msgspec.Struct, frozen=True):
     """Everything the emulated FCC needs."""
 
-    laws: ControlLawConfig = field(default_factory=ControlLawConfig)
-    redundancy: RedundancyConfig = field(default_factory=RedundancyConfig)
-    transients: TransientLimits = field(default_factory=TransientLimits)
+    laws: ControlLawConfig = msgspec.field(default_factory=ControlLawConfig)
+    redundancy: RedundancyConfig = msgspec.field(default_factory=RedundancyConfig)
+    transients: TransientLimits = msgspec.field(default_factory=TransientLimits)
 
 
 def _file_error(path: Path, key: str, problem: str) -> FccConfigError:

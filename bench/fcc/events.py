@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from enum import Enum
+
+import msgspec
 
 
 class EventKind(Enum):
@@ -23,8 +24,7 @@ class EventKind(Enum):
     """The SAS contribution is being removed: the surface follows the pilot alone."""
 
 
-@dataclass(frozen=True, slots=True)
-class FccEvent:
+class FccEvent(msgspec.Struct, frozen=True):
     """One state change at bench time ``t_s``.
 
     ``lane`` is the lane concerned (``""`` for system-level events), ``signal`` the monitored

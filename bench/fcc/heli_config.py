@@ -26,7 +26,8 @@ collective series actuator's stroke.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+
+import msgspec
 
 from bench.errors import FccConfigError
 from bench.fcc.config import NotchConfig
@@ -35,8 +36,7 @@ from bench.scenario.toml_table import TomlTable
 _DEG = math.radians(1.0)
 
 
-@dataclass(frozen=True, slots=True)
-class HeliPitchConfig:
+class HeliPitchConfig(msgspec.Struct, frozen=True):
     """Pitch attitude and rate feedback, two-slope gearing, stick cancellation, trim null."""
 
     attitude_gain: float = 0.4
@@ -56,8 +56,7 @@ class HeliPitchConfig:
             raise FccConfigError("laws.helicopter.pitch.trim_deg: must lie inside the authority")
 
 
-@dataclass(frozen=True, slots=True)
-class HeliRollConfig:
+class HeliRollConfig(msgspec.Struct, frozen=True):
     """Roll attitude held to ``hold_rad``, then rate command with the excess washed out."""
 
     attitude_gain: float = 0.15
@@ -78,8 +77,7 @@ class HeliRollConfig:
             )
 
 
-@dataclass(frozen=True, slots=True)
-class HeliYawConfig:
+class HeliYawConfig(msgspec.Struct, frozen=True):
     """Yaw-rate damping through the notches, optional lateral acceleration."""
 
     rate_gain_s: float = 0.3
@@ -87,8 +85,7 @@ class HeliYawConfig:
     authority_rad: float = 5.0 * _DEG
 
 
-@dataclass(frozen=True, slots=True)
-class HeliCollectiveConfig:
+class HeliCollectiveConfig(msgspec.Struct, frozen=True):
     """Normal acceleration through a lag onto the collective: ``sas = -K lag(nz - nz_datum)``
     (``nz_gain_rad_per_g`` is K), resisting heave accelerations."""
 
@@ -97,13 +94,12 @@ class HeliCollectiveConfig:
     authority_rad: float = 2.0 * _DEG
 
 
-@dataclass(frozen=True, slots=True)
-class HeliSasConfig:
+class HeliSasConfig(msgspec.Struct, frozen=True):
     """The helicopter SAS of one lane; ``notches`` lists every rotor-harmonic notch."""
 
-    pitch: HeliPitchConfig = field(default_factory=HeliPitchConfig)
-    roll: HeliRollConfig = field(default_factory=HeliRollConfig)
-    yaw: HeliYawConfig = field(default_factory=HeliYawConfig)
+    pitch: HeliPitchConfig = msgspec.field(default_factory=HeliPitchConfig)
+    roll: HeliRollConfig = msgspec.field(default_factory=HeliRollConfig)
+    yaw: HeliYawConfig = msgspec.field(default_factory=HeliYawConfig)
     collective: HeliCollectiveConfig | None = None
     """The collective law, when the scenario has one."""
     notches: tuple[NotchConfig, ...] = ()

@@ -6,8 +6,9 @@ This is the per-lane object the runner drives, in the bench process or in a lane
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
+
+import msgspec
 
 from bench.fcc.architecture import Architecture
 from bench.fcc.config import FccConfig
@@ -21,8 +22,7 @@ if TYPE_CHECKING:
     from bench.fcc.heli_sas import HelicopterSas
 
 
-@dataclass(frozen=True, slots=True)
-class LaneOutput:
+class LaneOutput(msgspec.Struct, frozen=True):
     """One lane step: its command (``None`` when it had no usable rate), votes and verdicts."""
 
     lane: str

@@ -17,7 +17,9 @@ The SAS contribution (``− G x``) is clamped to the law's authority; ``saturate
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+
+import msgspec
+from msgspec.structs import replace
 
 from bench.errors import FccConfigError
 from bench.fcc.config import (
@@ -36,8 +38,7 @@ MAX_AUTHORITY_RAD = math.radians(30.0)
 """Upper bound accepted for any SAS authority set at run time."""
 
 
-@dataclass(frozen=True, slots=True)
-class LawOutput:
+class LawOutput(msgspec.Struct, frozen=True):
     """One damper's output: the surface demand, its SAS part and whether that part clipped."""
 
     surface_rad: float
@@ -119,8 +120,7 @@ class YawDamper:
         return _limited(delta_pilot_rad, -self.config.gain_s * washed, self.config.authority_rad)
 
 
-@dataclass(frozen=True, slots=True)
-class LawsOutput:
+class LawsOutput(msgspec.Struct, frozen=True):
     """All three dampers: surface demands, SAS parts, saturated axes, scheduled G_q."""
 
     surfaces: Surfaces

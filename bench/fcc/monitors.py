@@ -15,8 +15,9 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from collections.abc import Set as AbstractSet
-from dataclasses import dataclass
 from operator import attrgetter
+
+import msgspec
 
 from bench.fcc.config import (
     COLLECTIVE_AXES,
@@ -29,8 +30,7 @@ from bench.fcc.voting import VoteResult, usable, vote_result, voted_value
 from plant.state import Surfaces
 
 
-@dataclass(frozen=True, slots=True)
-class Miscompare:
+class Miscompare(msgspec.Struct, frozen=True):
     """A lane currently miscomparing: on which signal and for how many consecutive steps."""
 
     lane: str
@@ -38,8 +38,7 @@ class Miscompare:
     count: int
 
 
-@dataclass(frozen=True, slots=True)
-class Failure:
+class Failure(msgspec.Struct, frozen=True):
     """A confirmed, isolated lane failure."""
 
     lane: str
@@ -47,8 +46,7 @@ class Failure:
     reason: str
 
 
-@dataclass(frozen=True, slots=True)
-class Disagreement:
+class Disagreement(msgspec.Struct, frozen=True):
     """A confirmed disagreement that cannot be isolated (two lanes, or the actuator)."""
 
     lanes: tuple[str, ...]
@@ -56,8 +54,7 @@ class Disagreement:
     reason: str
 
 
-@dataclass(frozen=True, slots=True)
-class MonitorReport:
+class MonitorReport(msgspec.Struct, frozen=True):
     """What a monitor concluded at one step.
 
     ``suspects``: lanes miscomparing now (not yet confirmed); ``failures``: failures confirmed

@@ -22,8 +22,9 @@ when any of them has isolated it (in lockstep all lanes see the same data and ag
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
 from enum import StrEnum
+
+import msgspec
 
 from bench.fcc.architecture import Architecture
 from bench.fcc.config import RedundancyConfig
@@ -43,8 +44,7 @@ class SasState(StrEnum):
     MANUAL = "manual"
 
 
-@dataclass(frozen=True, slots=True)
-class ManagerOutput:
+class ManagerOutput(msgspec.Struct, frozen=True):
     """One manager step: the PCU demand, this step's events and the state after it."""
 
     demand: Surfaces

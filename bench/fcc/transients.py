@@ -21,8 +21,9 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Protocol
+
+import msgspec
 
 from bench.fcc.config import TransientLimits
 from bench.fcc.events import EventKind, FccEvent
@@ -77,8 +78,7 @@ class TransientReference(Protocol):
         """Wait a bounded time for the states up to ``t_s`` (the run's end)."""
 
 
-@dataclass(frozen=True, slots=True)
-class ReferenceTrack:
+class ReferenceTrack(msgspec.Struct, frozen=True):
     """The plant states of the reference run, one per plant step from step ``first_step``
     (the state at ``t = step * dt_s``), all of them."""
 
@@ -99,8 +99,7 @@ class ReferenceTrack:
         """Nothing to wait for."""
 
 
-@dataclass(frozen=True, slots=True)
-class VersusReference:
+class VersusReference(msgspec.Struct, frozen=True):
     """Peak absolute differences from the reference over a window (deg, deg/s, g)."""
 
     surface_deg: float
@@ -110,8 +109,7 @@ class VersusReference:
     nz_g: float
 
 
-@dataclass(frozen=True, slots=True)
-class TransientRecord:
+class TransientRecord(msgspec.Struct, frozen=True):
     """The peak changes after one event (degrees, deg/s and g: this is a report value).
 
     ``complete`` is false when the run ended before the window did. ``versus_reference``

@@ -8,14 +8,14 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from collections.abc import Set as AbstractSet
-from dataclasses import dataclass
 from types import MappingProxyType
+
+import msgspec
 
 from plant.mechanism import mid_of_three, mid_value
 
 
-@dataclass(frozen=True, slots=True)
-class VoteResult:
+class VoteResult(msgspec.Struct, frozen=True):
     """One signal's vote at one step.
 
     ``values`` holds every lane offered to the vote (``None`` for a missing sample),

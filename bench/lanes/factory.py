@@ -8,11 +8,11 @@ endpoint (``lanes = "external"`` with ``[links.mavlink] hil_enabled = true``).
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import can
+import msgspec
 
 from bench.fcc.config import FccConfig
 from bench.fcc.lane import FccLane
@@ -28,8 +28,7 @@ if TYPE_CHECKING:
     from bench.lanes.hil_lanes import StepSource
 
 
-@dataclass(frozen=True, slots=True)
-class LaneSetContext:
+class LaneSetContext(msgspec.Struct, frozen=True):
     """What every kind of lane set may need from the rig."""
 
     scenario: Scenario

@@ -12,9 +12,9 @@ from __future__ import annotations
 import threading
 import time
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
 from typing import Any
 
+import msgspec
 import zenoh
 
 from bench.fcc.monitors import MonitorReport
@@ -28,8 +28,7 @@ FRESH_S = 0.1
 """A report older than this (bench monotonic seconds) is not used."""
 
 
-@dataclass(frozen=True, slots=True)
-class _Heard:
+class _Heard(msgspec.Struct, frozen=True):
     """One lane's newest health message, decoded."""
 
     received_s: float

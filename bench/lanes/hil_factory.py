@@ -4,8 +4,9 @@ scenario's time 0; what was missing otherwise, as :class:`ExternalFccError`."""
 
 from __future__ import annotations
 
-from dataclasses import replace
 from typing import TYPE_CHECKING
+
+from msgspec.structs import replace
 
 from bench.errors import BenchError
 from bench.lanes.hil_lanes import HilLaneSet

@@ -52,11 +52,11 @@ import sys
 import time
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass
 from types import FrameType
 from typing import Any
 
 import can
+import msgspec
 import numpy as np
 
 from bench.clock import Clock, ScaledClock, WallClock
@@ -100,8 +100,7 @@ def health_key(run: str, lane: str) -> str:
     return f"hilbench/{run}/lanes/{health_name(lane)}"
 
 
-@dataclass(frozen=True, slots=True)
-class LaneProcessOptions:
+class LaneProcessOptions(msgspec.Struct, frozen=True):
     """What ``hilbench fcc`` was asked to run."""
 
     lane: str

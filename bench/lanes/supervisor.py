@@ -25,9 +25,10 @@ import sys
 import tempfile
 import time
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
 from pathlib import Path
 from typing import IO
+
+import msgspec
 
 from bench.errors import BenchError
 
@@ -44,8 +45,7 @@ class LaneProcessError(BenchError):
     """A fault action on a lane that has no running process."""
 
 
-@dataclass(frozen=True, slots=True)
-class LaneLaunch:
+class LaneLaunch(msgspec.Struct, frozen=True):
     """How to start one lane process."""
 
     lane: str
@@ -53,8 +53,7 @@ class LaneLaunch:
     start_delay_s: float = 0.0
 
 
-@dataclass(slots=True)
-class _Running:
+class _Running(msgspec.Struct):
     launch: LaneLaunch
     process: subprocess.Popen[bytes]
     stderr: IO[bytes]

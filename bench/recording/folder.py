@@ -14,9 +14,10 @@ optionally ``.gz``), written by the links themselves.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
+
+import msgspec
 
 from bench.recording.errors import RunFolderError, RunFolderNotFoundError
 
@@ -43,8 +44,7 @@ def _check_name(what: str, name: str, where: Path) -> str:
     return name
 
 
-@dataclass(frozen=True, slots=True)
-class RunFolder:
+class RunFolder(msgspec.Struct, frozen=True):
     """A run folder that exists on disk, with the paths of the files a run writes into it."""
 
     path: Path

@@ -1,14 +1,14 @@
-"""Conversion of run data (numpy scalars and arrays, dataclasses, paths) to strict JSON values."""
+"""Conversion of run data (numpy scalars and arrays, records, paths) to strict JSON values."""
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+import msgspec
 import numpy as np
 
 
@@ -27,8 +27,8 @@ def to_jsonable(value: Any) -> Any:
         return [to_jsonable(item) for item in value.tolist()]
     if isinstance(value, Path):
         return str(value)
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return to_jsonable(dataclasses.asdict(value))
+    if isinstance(value, msgspec.Struct):
+        return to_jsonable(msgspec.structs.asdict(value))
     if isinstance(value, Mapping):
         return {str(key): to_jsonable(item) for key, item in value.items()}
     if isinstance(value, list | tuple):

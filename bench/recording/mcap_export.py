@@ -17,8 +17,9 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass
 from pathlib import Path
+
+import msgspec
 
 from bench.paths import configs_dir
 from bench.recording.errors import RecordingError, RunFolderError
@@ -37,8 +38,7 @@ from bench.recording.summary import read_summary
 from links.can.idmap import ID_MAP_FILE_NAME, load_id_map
 
 
-@dataclass(frozen=True, slots=True)
-class ExportResult:
+class ExportResult(msgspec.Struct, frozen=True):
     """What an export wrote: the file and its message count per source."""
 
     path: Path

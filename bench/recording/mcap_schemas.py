@@ -5,8 +5,9 @@ from __future__ import annotations
 
 import json
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
 from typing import Any, Final
+
+import msgspec
 
 from bench.recording.signals import (
     STATE_COLUMNS,
@@ -38,8 +39,7 @@ def _time_property() -> dict[str, Any]:
     return {"t_s": {"type": "number", "description": "simulation time, s"}}
 
 
-@dataclass(frozen=True, slots=True)
-class ChannelSpec:
+class ChannelSpec(msgspec.Struct, frozen=True):
     """One channel: topic, schema name and JSON Schema."""
 
     topic: str

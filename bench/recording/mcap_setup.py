@@ -3,12 +3,13 @@ apart so the run's process imports neither ``mcap`` nor ``foxglove`` (start-up t
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
 from typing import Any
 
+import msgspec
+from msgspec.structs import asdict
 
-@dataclass(frozen=True, slots=True)
-class WriterSetup:
+
+class WriterSetup(msgspec.Struct, frozen=True):
     """What the recording process needs before the first message."""
 
     lanes: tuple[str, ...]
@@ -19,7 +20,7 @@ class WriterSetup:
     """Where ``run.mcap`` goes; ``None``: no file (the live view only)."""
     foxglove: tuple[str, int] | None = None
     """Host and port of the live Foxglove server; ``None``: no server."""
-    metadata: dict[str, str] = field(default_factory=dict)
+    metadata: dict[str, str] = msgspec.field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """The chunk the run sends first."""

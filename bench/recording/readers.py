@@ -9,10 +9,10 @@ from __future__ import annotations
 import csv
 import json
 import math
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import msgspec
 import numpy as np
 from numpy.typing import NDArray
 
@@ -20,13 +20,12 @@ from bench.recording.errors import SignalSchemaError
 from bench.recording.signals import NOSAS_SUFFIX, TIME_COLUMN, VOTED_SUFFIX, check_columns
 
 
-@dataclass(frozen=True)
-class SignalTable:
+class SignalTable(msgspec.Struct, frozen=True):
     """The rows of ``signals.csv`` as a float array (``rows x columns``), NaN where empty."""
 
     columns: tuple[str, ...]
     data: NDArray[np.float64]
-    dropped_lines: list[int] = field(default_factory=list)
+    dropped_lines: list[int] = msgspec.field(default_factory=list)
 
     @property
     def rows(self) -> int:
@@ -103,12 +102,11 @@ def read_signals(path: Path) -> SignalTable:
     return SignalTable(columns=columns, data=data, dropped_lines=dropped)
 
 
-@dataclass(frozen=True)
-class EventLog:
+class EventLog(msgspec.Struct, frozen=True):
     """The events of ``events.jsonl`` in file order, and the line numbers that did not parse."""
 
     events: list[dict[str, Any]]
-    dropped_lines: list[int] = field(default_factory=list)
+    dropped_lines: list[int] = msgspec.field(default_factory=list)
 
 
 def read_events(path: Path) -> EventLog:

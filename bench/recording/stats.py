@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import TypedDict
 
+import msgspec
 import numpy as np
 from numpy.typing import NDArray
 
@@ -38,8 +38,7 @@ def _finite(values: Samples) -> NDArray[np.float64]:
     return finite
 
 
-@dataclass(frozen=True, slots=True)
-class PercentileStats:
+class PercentileStats(msgspec.Struct, frozen=True):
     """p50, p99 and max of a set of samples (``None`` when there are none) and their count.
 
     Non-finite samples (a dropped or never-answered sample recorded as NaN) are left out.

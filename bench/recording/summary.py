@@ -25,7 +25,8 @@ Schema (keys beyond these are kept as they are)::
                    "series": {"t_s": [...], "<column>": [...]}}   e.g. the run without SAS;
                   the report overlays ``series`` columns on the matching responses.
 
-Non-finite numbers are written as ``null``; numpy values and dataclasses are converted.
+Non-finite numbers are written as ``null``; numpy values and records (msgspec Structs) are
+converted.
 """
 
 from __future__ import annotations

@@ -6,8 +6,9 @@ report can be built from any run, including one that was killed.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from typing import Any
+
+import msgspec
 
 from bench.recording import (
     RecordingError,
@@ -19,15 +20,14 @@ from bench.recording import (
 )
 
 
-@dataclass
-class RunData:
+class RunData(msgspec.Struct):
     """What the report could read from one run folder, and notes on what it could not."""
 
     folder: RunFolder
     summary: dict[str, Any] | None = None
     signals: SignalTable | None = None
-    events: list[dict[str, Any]] = field(default_factory=list)
-    notes: list[str] = field(default_factory=list)
+    events: list[dict[str, Any]] = msgspec.field(default_factory=list)
+    notes: list[str] = msgspec.field(default_factory=list)
 
     def section(self, key: str) -> Any:
         """One key of the summary, ``None`` when there is no summary or no such key."""

@@ -6,9 +6,9 @@ from __future__ import annotations
 import math
 import random
 from collections.abc import Sequence
-from dataclasses import replace
 
 import can
+from msgspec.structs import replace
 
 from bench.runner.bench_buses import BenchBuses
 from bench.scenario.faults import SENSOR_FAULT_KINDS, FaultKind, ScheduledFault

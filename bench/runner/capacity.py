@@ -22,8 +22,9 @@ ms; those moments are real, and the run is judged on its lateness and overruns f
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any
+
+import msgspec
 
 from bench.errors import BenchError
 from bench.runner.loop_timing import TimingStats
@@ -40,8 +41,7 @@ class CapacityError(BenchError):
     """A real-time run the host cannot hold: the message gives the cost and the ways out."""
 
 
-@dataclass(frozen=True, slots=True)
-class CapacityCheck:
+class CapacityCheck(msgspec.Struct, frozen=True):
     """One capacity measurement and its judgement against ``max_load``."""
 
     source: str

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+
+import msgspec
 
 from bench.recording.signals import STATE_COLUMNS
 from bench.runner.airframe import Airframe
@@ -13,8 +14,7 @@ from plant.aircraft import Aircraft
 from plant.state import AircraftState, Surfaces
 
 
-@dataclass(frozen=True, slots=True)
-class ShadowJob:
+class ShadowJob(msgspec.Struct, frozen=True):
     """What the shadow flies: the aircraft (a shipped name or a file, loaded again here), the
     pilot's inputs, the plant step, and the rows wanted (one every ``record_every`` steps,
     ``rows`` of them)."""

@@ -30,7 +30,8 @@ from __future__ import annotations
 import os
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass
+
+import msgspec
 
 
 def allowed_cpus() -> frozenset[int] | None:
@@ -40,8 +41,7 @@ def allowed_cpus() -> frozenset[int] | None:
     return frozenset(os.sched_getaffinity(0))
 
 
-@dataclass(frozen=True, slots=True)
-class CpuSplit:
+class CpuSplit(msgspec.Struct, frozen=True):
     """The loop's CPU and the others."""
 
     loop: int

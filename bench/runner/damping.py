@@ -9,14 +9,13 @@ simulated aircraft did, independently of the model's own eigenvalues.
 from __future__ import annotations
 
 import cmath
-from dataclasses import dataclass
 
+import msgspec
 import numpy as np
 from numpy.typing import NDArray
 
 
-@dataclass(frozen=True, slots=True)
-class ModeEstimate:
+class ModeEstimate(msgspec.Struct, frozen=True):
     """Damping ratio and natural frequency of the fitted oscillation."""
 
     zeta: float

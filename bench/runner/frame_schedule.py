@@ -9,13 +9,12 @@ runs in the one cycle.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import msgspec
 
 from bench.scenario.model import Rates
 
 
-@dataclass(frozen=True, slots=True)
-class FrameSchedule:
+class FrameSchedule(msgspec.Struct, frozen=True):
     """Plant-cycle arithmetic of one run's rates and lanes."""
 
     dt_s: float

@@ -18,9 +18,9 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Any
 
+import msgspec
 import numpy as np
 
 from bench.clock import Clock
@@ -30,8 +30,7 @@ IDLE_MARGIN_S = 0.0005
 """An idle task hands the wait back this long before the deadline (the clock's spin)."""
 
 
-@dataclass(frozen=True, slots=True)
-class Percentiles:
+class Percentiles(msgspec.Struct, frozen=True):
     """p50, p99 and max of a series of per-cycle figures (microseconds)."""
 
     p50: float
@@ -50,8 +49,7 @@ class Percentiles:
         return {"p50": self.p50, "p99": self.p99, "max": self.max}
 
 
-@dataclass(frozen=True, slots=True)
-class TimingStats:
+class TimingStats(msgspec.Struct, frozen=True):
     """Lateness of the cycle starts, execution time of the cycles' work (microseconds), load
     (execution over the period) and overrun count."""
 

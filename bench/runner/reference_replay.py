@@ -11,7 +11,9 @@ keeping every plant state. A campaign's runs that differ only in their faults sh
 from __future__ import annotations
 
 from collections.abc import Iterator
-from dataclasses import dataclass, replace
+
+import msgspec
+from msgspec.structs import replace
 
 from bench.clock import SimClock
 from bench.fcc.transients import ReferenceTrack, ReferenceValues, reference_values
@@ -21,8 +23,7 @@ from bench.runner.stop_signals import StopRequest
 from bench.scenario.model import RunMode, Scenario
 
 
-@dataclass(frozen=True)
-class ReferenceJob:
+class ReferenceJob(msgspec.Struct, frozen=True):
     """What a real-time run's reference process flies (``bench.runner.reference_worker``):
     the run's scenario, seed and length."""
 

@@ -26,9 +26,10 @@ differs, so a lockstep run is the real-time run without the waiting.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+import msgspec
 
 from bench.clock import Clock
 from bench.fcc.events import FccEvent
@@ -53,13 +54,12 @@ from links.messages import SurfaceCommand
 from plant.state import AhrsSample, AircraftState, Surfaces
 
 
-@dataclass(slots=True)
-class CycleResult:
+class CycleResult(msgspec.Struct):
     """What one cycle produced that the runner records or publishes."""
 
     t_s: float
-    events: list[FccEvent] = field(default_factory=list)
-    transients: list[TransientRecord] = field(default_factory=list)
+    events: list[FccEvent] = msgspec.field(default_factory=list)
+    transients: list[TransientRecord] = msgspec.field(default_factory=list)
 
 
 class BenchRig:

@@ -23,11 +23,11 @@ import time
 from collections import deque
 from collections.abc import Callable, Iterator
 from contextlib import ExitStack, contextmanager, nullcontext
-from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
 from typing import Any
 
+import msgspec
 import numpy as np
 
 from bench.clock import Clock, SimClock, WallClock
@@ -68,8 +68,7 @@ WARM_UP_S = 0.3
 measures the part after ``WARM_UP_SKIP_S``)."""
 
 
-@dataclass(frozen=True, slots=True)
-class RunOptions:
+class RunOptions(msgspec.Struct, frozen=True):
     """Per-run choices that override the scenario (from the command line or a test)."""
 
     mode: RunMode | None = None
@@ -103,8 +102,7 @@ class RunOptions:
     ``[links.foxglove]``)."""
 
 
-@dataclass(slots=True)
-class RunOutcome:
+class RunOutcome(msgspec.Struct):
     """What a run produced: its summary, folder and exit code."""
 
     summary: dict[str, Any]

@@ -12,12 +12,12 @@ processes run at idle priority and cannot). ``None`` where the files are missing
 from __future__ import annotations
 
 import threading
-from dataclasses import dataclass
 from pathlib import Path
 
+import msgspec
 
-@dataclass(frozen=True, slots=True)
-class RunQueueReading:
+
+class RunQueueReading(msgspec.Struct, frozen=True):
     """The calling thread's run-queue wait (ns) and involuntary switches so far."""
 
     wait_ns: int

@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+
+import msgspec
 
 from bench.recording import REQUIRED_SIGNAL_COLUMNS, voted_columns
 from bench.runner.comparison import NOSAS_COLUMNS, truth_columns
@@ -21,8 +22,7 @@ VOTED_SIGNALS = (("q_dps", "q"), ("p_dps", "p"), ("r_dps", "r"))
 _NAN = math.nan
 
 
-@dataclass(frozen=True, slots=True)
-class RowSnapshot:
+class RowSnapshot(msgspec.Struct, frozen=True):
     """What one row is made of, as the rig held it after plant step ``step``."""
 
     step: int

@@ -10,9 +10,10 @@ STATUSTEXT saying why); an external FCC refuses them all.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import asdict
 from functools import partial
 from pathlib import Path
+
+from msgspec.structs import asdict
 
 from bench.errors import FccConfigError
 from bench.fcc.laws import ControlLaws

@@ -10,9 +10,9 @@ oscillation) and lasts ``damping_window_s`` (3 s by default).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+import msgspec
 import numpy as np
 
 from bench.recording import read_signals
@@ -35,8 +35,7 @@ DEFAULT_MAX_LATENESS_PERIODS = 10.0
 passes."""
 
 
-@dataclass(frozen=True, slots=True)
-class Judgement:
+class Judgement(msgspec.Struct, frozen=True):
     """The verdict, every criterion with its measured value, and the no-SAS comparison."""
 
     verdict: str

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from enum import StrEnum
+
+import msgspec
 
 
 class FaultKind(StrEnum):
@@ -51,8 +52,7 @@ PROCESS_FAULT_KINDS = frozenset(
 """Faults that only a lane running as its own process can have."""
 
 
-@dataclass(frozen=True, slots=True)
-class ScheduledFault:
+class ScheduledFault(msgspec.Struct, frozen=True):
     """One fault: at ``t_s`` on ``lane``'s ``signal``.
 
     ``magnitude`` is in the signal's SI unit for hardover (value), drift (per second) and

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from enum import StrEnum
 from pathlib import Path
 from typing import Any
+
+import msgspec
 
 from bench.scenario.faults import ScheduledFault
 from bench.scenario.pilot_inputs import PilotInput
@@ -32,8 +33,7 @@ class LaneHosting(StrEnum):
     EXTERNAL = "external"
 
 
-@dataclass(frozen=True, slots=True)
-class Rates:
+class Rates(msgspec.Struct, frozen=True):
     """Loop rates in Hz; each divides the plant rate (one scheduler tick is one plant step)."""
 
     plant_hz: float = 1000.0
@@ -44,8 +44,7 @@ class Rates:
     monitor_hz: float = 10.0
 
 
-@dataclass(frozen=True, slots=True)
-class CanSettings:
+class CanSettings(msgspec.Struct, frozen=True):
     """One python-can bus per lane: interface, channel per lane and bitrate.
 
     ``channels`` overrides the ID map's channel of a lane (e.g. a multicast group per lane for
@@ -57,15 +56,14 @@ class CanSettings:
 
     interface: str = "inprocess"
     channel_prefix: str = "hilbench-lane"
-    channels: dict[str, str] = field(default_factory=dict)
-    options: dict[str, Any] = field(default_factory=dict)
-    lane_options: dict[str, dict[str, Any]] = field(default_factory=dict)
+    channels: dict[str, str] = msgspec.field(default_factory=dict)
+    options: dict[str, Any] = msgspec.field(default_factory=dict)
+    lane_options: dict[str, dict[str, Any]] = msgspec.field(default_factory=dict)
     bitrate: int = 1_000_000
     log_formats: tuple[str, ...] = ("log", "asc")
 
 
-@dataclass(frozen=True, slots=True)
-class MavlinkSettings:
+class MavlinkSettings(msgspec.Struct, frozen=True):
     """Ground-station telemetry and (optionally) the PX4-compatible HIL endpoint.
 
     HIL: ``outputs`` maps HIL_ACTUATOR_CONTROLS channels to surfaces (default: the stock PX4
@@ -82,10 +80,10 @@ class MavlinkSettings:
     hil_enabled: bool = False
     hil_host: str = "127.0.0.1"
     hil_port: int = 4560
-    outputs: ActuatorChannelMap = field(default_factory=ActuatorChannelMap)
-    sensors: HilSensors = field(default_factory=HilSensors)
+    outputs: ActuatorChannelMap = msgspec.field(default_factory=ActuatorChannelMap)
+    sensors: HilSensors = msgspec.field(default_factory=HilSensors)
     gps_hz: float = 0.0
-    origin: GeoOrigin = field(default_factory=GeoOrigin)
+    origin: GeoOrigin = msgspec.field(default_factory=GeoOrigin)
     origin_alt_m: float | None = None
     arm: bool = True
     command_url: str = DEFAULT_COMMAND_URL
@@ -93,8 +91,7 @@ class MavlinkSettings:
     arm_timeout_s: float = 30.0
 
 
-@dataclass(frozen=True, slots=True)
-class ZenohSettings:
+class ZenohSettings(msgspec.Struct, frozen=True):
     """The run's zenoh sessions: loopback endpoints, multicast scouting always off.
 
     ``security`` holds zenoh configuration keys (``transport/link/tls/...``,
@@ -106,11 +103,10 @@ class ZenohSettings:
     enabled: bool = True
     listen: tuple[str, ...] = ("tcp/127.0.0.1:7447",)
     connect: tuple[str, ...] = ()
-    security: dict[str, Any] = field(default_factory=dict)
+    security: dict[str, Any] = msgspec.field(default_factory=dict)
 
 
-@dataclass(frozen=True, slots=True)
-class FoxgloveSettings:
+class FoxgloveSettings(msgspec.Struct, frozen=True):
     """The live Foxglove WebSocket server (``[links.foxglove]``): off unless asked for."""
 
     enabled: bool = False
@@ -118,8 +114,7 @@ class FoxgloveSettings:
     port: int = 8765
 
 
-@dataclass(frozen=True, slots=True)
-class RecordingSettings:
+class RecordingSettings(msgspec.Struct, frozen=True):
     """What the run folder holds beyond the fixed files (``[recording]``)."""
 
     mcap: bool = True
@@ -132,8 +127,7 @@ class OverloadAction(StrEnum):
     CONTINUE = "continue"
 
 
-@dataclass(frozen=True, slots=True)
-class TimingSettings:
+class TimingSettings(msgspec.Struct, frozen=True):
     """Real-time headroom: the capacity check before the clock starts and the overload rule.
 
     ``max_load``: the run does not start when the measured p99 execution time of a cycle is
@@ -151,8 +145,7 @@ class TimingSettings:
     loop_cpu: int | None = None
 
 
-@dataclass(frozen=True, slots=True)
-class Criteria:
+class Criteria(msgspec.Struct, frozen=True):
     """Pass criteria; ``None`` means not judged."""
 
     min_damping: float | None = None
@@ -176,8 +169,7 @@ class Criteria:
     forbid_events: tuple[str, ...] = ()
 
 
-@dataclass(frozen=True, slots=True)
-class Scenario:
+class Scenario(msgspec.Struct, frozen=True):
     """A validated scenario file."""
 
     name: str
@@ -194,11 +186,11 @@ class Scenario:
     mavlink: MavlinkSettings
     zenoh: ZenohSettings
     criteria: Criteria
-    timing: TimingSettings = field(default_factory=TimingSettings)
+    timing: TimingSettings = msgspec.field(default_factory=TimingSettings)
     inputs: tuple[PilotInput, ...] = ()
     faults: tuple[ScheduledFault, ...] = ()
     compare_without_sas: bool = False
-    ahrs: AhrsLaneConfig = field(default_factory=AhrsLaneConfig)
-    fcc: dict[str, Any] = field(default_factory=dict)
-    foxglove: FoxgloveSettings = field(default_factory=FoxgloveSettings)
-    recording: RecordingSettings = field(default_factory=RecordingSettings)
+    ahrs: AhrsLaneConfig = msgspec.field(default_factory=AhrsLaneConfig)
+    fcc: dict[str, Any] = msgspec.field(default_factory=dict)
+    foxglove: FoxgloveSettings = msgspec.field(default_factory=FoxgloveSettings)
+    recording: RecordingSettings = msgspec.field(default_factory=RecordingSettings)

@@ -8,8 +8,9 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 from enum import StrEnum
+
+import msgspec
 
 from plant.state import Surfaces
 
@@ -33,8 +34,7 @@ class WaveformKind(StrEnum):
     SWEEP = "sweep"
 
 
-@dataclass(frozen=True, slots=True)
-class PilotInput:
+class PilotInput(msgspec.Struct, frozen=True):
     """One input on one axis.
 
     ``step``: ``amplitude`` from ``start_s`` (for ``duration_s`` if given, else for ever).

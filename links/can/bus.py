@@ -12,11 +12,11 @@ it, e.g. for SocketCAN::
 from __future__ import annotations
 
 from collections.abc import Iterator, Mapping, Sequence
-from dataclasses import dataclass, field
 from types import TracebackType
 from typing import Any
 
 import can
+import msgspec
 
 from links.can.idmap import IdMap
 from links.can.inprocess_bus import InProcessBus
@@ -29,15 +29,14 @@ VCAN_RECIPE = (
 )
 
 
-@dataclass(frozen=True, slots=True)
-class BusConfig:
+class BusConfig(msgspec.Struct, frozen=True):
     """How to open one bus; ``extra`` goes to the python-can interface as keyword arguments."""
 
     interface: str = "virtual"
     channel: str = "laneA"
     bitrate: int = 1_000_000
     receive_own_messages: bool = False
-    extra: Mapping[str, Any] = field(default_factory=dict)
+    extra: Mapping[str, Any] = msgspec.field(default_factory=dict)
 
 
 def lane_bus_configs(id_map: IdMap, interface: str | None = None) -> dict[str, BusConfig]:

@@ -12,7 +12,8 @@ from __future__ import annotations
 import logging
 import warnings
 from collections.abc import Mapping
-from dataclasses import dataclass
+
+import msgspec
 
 _FIXED_BITS = 47
 _STUFFED_FIXED_BITS = 34
@@ -33,8 +34,7 @@ def worst_case_frame_bits(dlc: int) -> int:
     return _FIXED_BITS + 8 * dlc + (_STUFFED_FIXED_BITS + 8 * dlc - 1) // 4
 
 
-@dataclass(frozen=True, slots=True)
-class BusLoad:
+class BusLoad(msgspec.Struct, frozen=True):
     """Traffic of one bus: frames and bits per second, load as a fraction of the bitrate."""
 
     bitrate: int

@@ -10,9 +10,11 @@ from __future__ import annotations
 import math
 import tomllib
 from collections.abc import Mapping
-from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
+
+import msgspec
+from msgspec.structs import replace
 
 from links.errors import LinkConfigurationError
 from plant.state import GRAVITY_M_S2
@@ -46,8 +48,7 @@ MAX_STANDARD_ID = 0x7FF
 ID_MAP_FILE_NAME = "canaerospace.toml"
 
 
-@dataclass(frozen=True, slots=True)
-class SignalSpec:
+class SignalSpec(msgspec.Struct, frozen=True):
     """One CAN ID carrying one float: ``wire = si * si_to_wire`` (after ``sign``, then ``wrap``)."""
 
     name: str
@@ -67,8 +68,7 @@ class SignalSpec:
         return self.sign * SI_TO_WIRE[self.unit]
 
 
-@dataclass(frozen=True, slots=True)
-class GroupSpec:
+class GroupSpec(msgspec.Struct, frozen=True):
     """A set of signals delivered together (one AHRS sample, one surface command, ...)."""
 
     name: str
@@ -77,8 +77,7 @@ class GroupSpec:
     stale_after_s: float
 
 
-@dataclass(frozen=True, slots=True)
-class LaneSpec:
+class LaneSpec(msgspec.Struct, frozen=True):
     """Node-IDs of one lane: the bench side (AHRS, positions, pilot) and the FCC lane."""
 
     name: str
@@ -90,8 +89,7 @@ class LaneSpec:
         return self.bench_node_id if sender == "bench" else self.fcc_node_id
 
 
-@dataclass(frozen=True, slots=True)
-class BusSettings:
+class BusSettings(msgspec.Struct, frozen=True):
     """Default bus of every lane: interface, bitrate and channel per lane."""
 
     interface: str
@@ -99,8 +97,7 @@ class BusSettings:
     channels: Mapping[str, str]
 
 
-@dataclass(frozen=True, slots=True)
-class IdMap:
+class IdMap(msgspec.Struct, frozen=True):
     """The whole ID map; ``source`` is the file it came from (for error messages)."""
 
     source: Path
@@ -332,5 +329,6 @@ def _check_lanes(reader: _Reader, id_map: IdMap) -> None:
             missing = [f for f in GROUP_FIELDS[group] if f not in covered and f != optional]
             if covered and missing:
                 raise reader.error(
-                    "signals", f"lane {lane}: group {group} lacks field(s) {', '.join(missing)}"
+                    "signals",
+                    f"lane {lane}: group {group} lacks field(s) {', '.join(missing)}",
                 )

@@ -28,10 +28,10 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
 from typing import Final
 
 import can
+import msgspec
 
 from links.can.canaerospace import CODE_MODULUS, DATA_TYPE_FLOAT, FRAME
 from links.can.idmap import GROUP_FIELDS, IdMap
@@ -108,8 +108,7 @@ class _Group:
         return self.unwrapped
 
 
-@dataclass(frozen=True, slots=True)
-class ReceiverSnapshot:
+class ReceiverSnapshot(msgspec.Struct, frozen=True):
     """What the monitor shows for one bus."""
 
     bus: str

@@ -19,14 +19,14 @@ command per sample is counted (later ones computed from the same sample are ``du
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+
+import msgspec
 
 from links.can.canaerospace import CODE_MODULUS
 from links.percentiles import p50_p99_max
 
 
-@dataclass(frozen=True, slots=True)
-class LatencyStats:
+class LatencyStats(msgspec.Struct, frozen=True):
     """Latency summary of one lane in seconds (NaN when ``n`` is 0)."""
 
     n: int

@@ -3,11 +3,10 @@ a helicopter's collective lever)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import msgspec
 
 
-@dataclass(frozen=True, slots=True)
-class PilotControls:
+class PilotControls(msgspec.Struct, frozen=True):
     """Normalised inceptor positions: stick, pedals and collective lever -1..1, throttle 0..1.
 
     ``pitch`` positive aft (nose up), ``roll`` positive right, ``yaw`` positive right pedal,

@@ -20,8 +20,9 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Collection
-from dataclasses import dataclass
 from enum import IntEnum
+
+import msgspec
 
 from links.mavlink.dialect import MavMessage, mavlink2
 from links.mavlink.scheduler import MessageScheduler
@@ -75,15 +76,13 @@ AHRS_FAILURE_UNITS = frozenset({FailureUnit.SENSOR_GYRO, FailureUnit.SENSOR_ACCE
 """Units an AHRS lane has fault hooks for; others are denied unless configured."""
 
 
-@dataclass(frozen=True, slots=True)
-class SasEngageRequest:
+class SasEngageRequest(msgspec.Struct, frozen=True):
     """A ground station asks to engage (True) or disengage (False) the SAS."""
 
     engage: bool
 
 
-@dataclass(frozen=True, slots=True)
-class FailureInjectionRequest:
+class FailureInjectionRequest(msgspec.Struct, frozen=True):
     """Inject ``failure_type`` into ``unit`` of lane ``lane_index`` (None = every lane)."""
 
     unit: FailureUnit
@@ -96,8 +95,7 @@ RequestHandler = Callable[[VehicleRequest], bool]
 """The bench's decision on a request: True accepts (ACCEPTED), False refuses (DENIED)."""
 
 
-@dataclass(slots=True)
-class CommandCounters:
+class CommandCounters(msgspec.Struct):
     """COMMAND_LONG outcomes by MAV_RESULT."""
 
     accepted: int = 0

@@ -10,8 +10,9 @@ complete CRC-valid frame found inside the bad one. Nothing it is fed can raise.
 from __future__ import annotations
 
 import hashlib
-from dataclasses import dataclass
 from typing import Any
+
+import msgspec
 
 from links.mavlink.dialect import MavMessage, mavlink2
 
@@ -21,8 +22,7 @@ _IFLAG_SIGNED = 0x01
 _SIGNATURE_LEN = 13
 
 
-@dataclass(slots=True)
-class ParserCounters:
+class ParserCounters(msgspec.Struct):
     """What the parser accepted and why it refused the rest (counts, not bytes, except garbage)."""
 
     packets: int = 0

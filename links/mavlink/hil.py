@@ -31,8 +31,9 @@ import math
 import time
 from collections import deque
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
+
+import msgspec
 
 from links.errors import LinkConfigurationError
 from links.mavlink.dialect import MavMessage, mavlink2
@@ -58,19 +59,18 @@ ARMED = mavlink2.MAV_MODE_FLAG_SAFETY_ARMED
 """The armed bit (128) of HIL_ACTUATOR_CONTROLS ``mode`` (PX4: ``mode_flag_armed``)."""
 
 
-@dataclass(frozen=True, slots=True)
-class HilConfig:
+class HilConfig(msgspec.Struct, frozen=True):
     """HIL endpoint settings; ``utc_start_usec`` None takes the wall clock at the start."""
 
     host: str = "127.0.0.1"
     port: int = DEFAULT_HIL_PORT
-    identity: LinkIdentity = field(default_factory=LinkIdentity)
-    channel_map: ActuatorChannelMap = field(default_factory=ActuatorChannelMap)
+    identity: LinkIdentity = msgspec.field(default_factory=LinkIdentity)
+    channel_map: ActuatorChannelMap = msgspec.field(default_factory=ActuatorChannelMap)
     lockstep_timeout_s: float = 1.0
     trim_airspeed_m_s: float = 0.0
-    origin: GeoOrigin = field(default_factory=GeoOrigin)
+    origin: GeoOrigin = msgspec.field(default_factory=GeoOrigin)
     gps_rate_hz: float = 0.0
-    sensors: HilSensors = field(default_factory=HilSensors)
+    sensors: HilSensors = msgspec.field(default_factory=HilSensors)
     lanes: tuple[str, ...] = ("A", "B", "C")
     utc_start_usec: int | None = None
     signing: SigningConfig | None = None
@@ -89,8 +89,7 @@ class HilConfig:
             )
 
 
-@dataclass(frozen=True, slots=True)
-class ActuatorReply:
+class ActuatorReply(msgspec.Struct, frozen=True):
     """A valid HIL_ACTUATOR_CONTROLS: its time stamp, the mapped surfaces and the raw controls."""
 
     time_usec: int
@@ -105,16 +104,14 @@ class ActuatorReply:
         return bool(self.mode & ARMED)
 
 
-@dataclass(frozen=True, slots=True)
-class LockstepTimeout:
+class LockstepTimeout(msgspec.Struct, frozen=True):
     """No reply to the step stamped ``time_usec`` within ``waited_s``."""
 
     time_usec: int
     waited_s: float
 
 
-@dataclass(slots=True)
-class HilCounters:
+class HilCounters(msgspec.Struct):
     """HIL exchange statistics."""
 
     sensor_steps: int = 0

@@ -12,7 +12,7 @@ and any STATUSTEXT (PX4 says there why it refuses) are kept for the error messag
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import msgspec
 
 from links.mavlink.dialect import MavMessage, mavlink2
 from links.mavlink.link import LinkIdentity, MavlinkLink
@@ -24,8 +24,7 @@ BENCH_IDENTITY = LinkIdentity(system_id=255, component_id=mavlink2.MAV_COMP_ID_M
 """What the bench sends as on the API link: a ground station's ids."""
 
 
-@dataclass(slots=True)
-class ArmingState:
+class ArmingState(msgspec.Struct):
     """What the API link told so far."""
 
     heartbeats: int = 0

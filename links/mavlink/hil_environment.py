@@ -12,7 +12,8 @@ on a spherical earth.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+
+import msgspec
 
 from links.errors import LinkConfigurationError
 from plant.kinematics import quaternion_from_euler, rotate_body_to_earth
@@ -30,8 +31,7 @@ DEFAULT_FIELD_NED_GAUSS = (0.2137, 0.0112, 0.4296)
 3 deg east (rounded from the World Magnetic Model)."""
 
 
-@dataclass(frozen=True, slots=True)
-class Atmosphere:
+class Atmosphere(msgspec.Struct, frozen=True):
     """ISA static conditions at one altitude."""
 
     pressure_pa: float
@@ -83,8 +83,7 @@ def field_in_body_axes(
     return rotate_body_to_earth((w, -x, -y, -z), field_ned)
 
 
-@dataclass(frozen=True, slots=True)
-class GeoOrigin:
+class GeoOrigin(msgspec.Struct, frozen=True):
     """Where the flight starts: latitude and longitude (deg), altitude AMSL (m), and the
     magnetic field there (NED, gauss)."""
 
@@ -102,8 +101,7 @@ class GeoOrigin:
             raise LinkConfigurationError(f"origin altitude {self.alt_m} m not in -1000..20000")
 
 
-@dataclass(frozen=True, slots=True)
-class Position:
+class Position(msgspec.Struct, frozen=True):
     """A point of the flight path: geodetic (deg, deg, m AMSL)."""
 
     lat_deg: float

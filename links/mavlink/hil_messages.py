@@ -13,7 +13,8 @@ on ids 0 and 1, differential pressure (hPa) on id 0 only (PX4 publishes one airs
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+
+import msgspec
 
 from links.mavlink.dialect import MavMessage, mavlink2
 from links.mavlink.hil_environment import Position, field_in_body_axes, isa
@@ -33,8 +34,7 @@ MAG_BARO_IDS = 2
 KELVIN_OFFSET = 273.15
 
 
-@dataclass(frozen=True, slots=True)
-class HilSensors:
+class HilSensors(msgspec.Struct, frozen=True):
     """Which of PX4's sensors beyond accelerometer and gyro the bench simulates."""
 
     mag: bool = True
@@ -42,8 +42,7 @@ class HilSensors:
     airspeed: bool = True
 
 
-@dataclass(frozen=True, slots=True)
-class AirData:
+class AirData(msgspec.Struct, frozen=True):
     """One step's truth for the magnetometer, barometer and airspeed sensor."""
 
     mag_body_gauss: tuple[float, float, float]

@@ -20,7 +20,8 @@ aileron and elevator, 30 deg of rudder.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+
+import msgspec
 
 from links.errors import LinkConfigurationError
 from plant.state import Surfaces
@@ -30,8 +31,7 @@ SURFACE_NAMES = ("eta", "xi", "zeta")
 MAX_CHANNELS_PER_SURFACE = 2
 
 
-@dataclass(frozen=True, slots=True)
-class ActuatorChannel:
+class ActuatorChannel(msgspec.Struct, frozen=True):
     """One output channel of a surface: ``controls[channel]`` (0..15), radians per unit, sign."""
 
     channel: int
@@ -60,8 +60,7 @@ PX4_PLANE_ETA = (_deg(7, 20.0),)
 PX4_PLANE_ZETA = (_deg(2, 30.0),)
 
 
-@dataclass(frozen=True, slots=True)
-class ActuatorChannelMap:
+class ActuatorChannelMap(msgspec.Struct, frozen=True):
     """Each surface from one or two output channels (see the module docstring)."""
 
     xi: tuple[ActuatorChannel, ...] = PX4_PLANE_XI

@@ -15,8 +15,10 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
 from typing import Any
+
+import msgspec
+from msgspec.structs import asdict
 
 from links.errors import LinkError
 from links.mavlink.hil import HilEndpoint
@@ -31,16 +33,14 @@ class StartUpError(LinkError):
     """The autopilot did not reply or did not arm before the scenario's time 0."""
 
 
-@dataclass(frozen=True, slots=True)
-class StartUpTimeouts:
+class StartUpTimeouts(msgspec.Struct, frozen=True):
     """How long to wait for the first reply (from the first step), and to be armed (from it)."""
 
     reply_s: float = 30.0
     armed_s: float = 30.0
 
 
-@dataclass(frozen=True, slots=True)
-class StartUpReport:
+class StartUpReport(msgspec.Struct, frozen=True):
     """What the start-up took: steps sent, wall time, the step of the first reply and of the
     first armed one, arm requests, and the autopilot time the scenario continues from."""
 

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 from typing import Any
+
+import msgspec
 
 from links.errors import LinkClosedError
 from links.mavlink.dialect import MavMessage, new_mavlink
@@ -14,8 +15,7 @@ from links.mavlink.tlog import TlogWriter
 from links.mavlink.transport import Transport
 
 
-@dataclass(frozen=True, slots=True)
-class LinkIdentity:
+class LinkIdentity(msgspec.Struct, frozen=True):
     """MAVLink system and component IDs this end sends as."""
 
     system_id: int = 1

@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
+
+import msgspec
 
 from links.errors import LinkConfigurationError
 from links.mavlink.dialect import MavMessage, mavlink2
@@ -18,8 +19,7 @@ from links.mavlink.dialect import MavMessage, mavlink2
 _MAX_NAME_LEN = 16
 
 
-@dataclass(frozen=True, slots=True)
-class ParameterSpec:
+class ParameterSpec(msgspec.Struct, frozen=True):
     """One parameter: name (≤ 16 chars), initial value, inclusive bounds, optional validator."""
 
     name: str
@@ -35,8 +35,7 @@ class ParameterSpec:
         return self.validator is None or self.validator(value)
 
 
-@dataclass(frozen=True, slots=True)
-class ParameterChange:
+class ParameterChange(msgspec.Struct, frozen=True):
     """A parameter a ground station changed: name, old and new value."""
 
     name: str
@@ -103,8 +102,7 @@ class ParameterTable:
         return changes
 
 
-@dataclass(slots=True)
-class ParameterCounters:
+class ParameterCounters(msgspec.Struct):
     """Parameter protocol outcomes."""
 
     sets_accepted: int = 0

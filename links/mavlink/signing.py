@@ -12,9 +12,10 @@ import hashlib
 import os
 import re
 import time
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+import msgspec
 
 from links.errors import LinkConfigurationError
 
@@ -25,8 +26,7 @@ _HEX_KEY = re.compile(r"[0-9a-fA-F]{64}")
 _SIGNING_EPOCH_UNIX_S = 1_420_070_400  # 2015-01-01T00:00:00Z, MAVLink signing time origin
 
 
-@dataclass(frozen=True, slots=True)
-class SigningConfig:
+class SigningConfig(msgspec.Struct, frozen=True):
     """Signing for one link: the 32-byte key and the link ID stamped on outgoing packets.
 
     When a link has a ``SigningConfig``, every outgoing packet is signed and every incoming

@@ -2,21 +2,19 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import msgspec
 
 from plant.state import AhrsSample, AircraftState, Surfaces
 
 
-@dataclass(frozen=True, slots=True)
-class LaneStatus:
+class LaneStatus(msgspec.Struct, frozen=True):
     """One AHRS/FCC lane as the ground station sees it."""
 
     name: str
     healthy: bool
 
 
-@dataclass(frozen=True, slots=True)
-class VehicleSnapshot:
+class VehicleSnapshot(msgspec.Struct, frozen=True):
     """The vehicle at bench time ``t_s``.
 
     ``attitude`` is what to report as the vehicle's attitude, rates and specific force: an

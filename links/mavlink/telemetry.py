@@ -11,8 +11,9 @@ decides (its answer becomes the COMMAND_ACK); parameter changes are read back fr
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
 from pathlib import Path
+
+import msgspec
 
 from links.errors import LinkConfigurationError
 from links.mavlink.commands import (
@@ -35,22 +36,20 @@ DEFAULT_TELEMETRY_URL = "udpout:127.0.0.1:14550"
 _STATUSTEXT_CHUNK = 50
 
 
-@dataclass(frozen=True, slots=True)
-class TelemetryConfig:
+class TelemetryConfig(msgspec.Struct, frozen=True):
     """Where and how the vehicle telemetry talks. ``url`` is any pymavlink connection string."""
 
     url: str = DEFAULT_TELEMETRY_URL
-    identity: LinkIdentity = field(default_factory=LinkIdentity)
-    rates_hz: Mapping[str, float] = field(default_factory=lambda: dict(DEFAULT_RATES_HZ))
+    identity: LinkIdentity = msgspec.field(default_factory=LinkIdentity)
+    rates_hz: Mapping[str, float] = msgspec.field(default_factory=lambda: dict(DEFAULT_RATES_HZ))
     lane_names: tuple[str, ...] = ("A", "B", "C")
-    servo_map: ServoOutputMap = field(default_factory=ServoOutputMap)
+    servo_map: ServoOutputMap = msgspec.field(default_factory=ServoOutputMap)
     failure_units: frozenset[FailureUnit] = AHRS_FAILURE_UNITS
     signing: SigningConfig | None = None
     tlog_path: Path | None = None
 
 
-@dataclass(slots=True)
-class TelemetryCounters:
+class TelemetryCounters(msgspec.Struct):
     """Inbound traffic the telemetry did not act on."""
 
     not_for_us: int = 0

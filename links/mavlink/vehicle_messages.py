@@ -12,7 +12,8 @@ SERVO_OUTPUT_RAW maps surfaces to PWM: 1500 µs centre, ±500 µs at the full-sc
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+
+import msgspec
 
 from links.errors import LinkConfigurationError
 from links.mavlink.commands import SAS_CUSTOM_MODE
@@ -30,8 +31,7 @@ _SENSORS = (
 _RATE_CONTROL = mavlink2.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL
 
 
-@dataclass(frozen=True, slots=True)
-class ServoChannel:
+class ServoChannel(msgspec.Struct, frozen=True):
     """Which SERVO_OUTPUT_RAW servo (1..8) shows a surface, and the deflection at 2000 µs."""
 
     servo: int
@@ -42,8 +42,7 @@ class ServoChannel:
             raise LinkConfigurationError(f"servo channel {self}: servo 1..8, full scale > 0")
 
 
-@dataclass(frozen=True, slots=True)
-class ServoOutputMap:
+class ServoOutputMap(msgspec.Struct, frozen=True):
     """Surface-to-servo map; the default follows the fixed-wing habit 1 aileron, 2 elevator,
     4 rudder. ``collective`` (a helicopter's, on the throttle's servo 3 by habit) is shown
     only when given."""

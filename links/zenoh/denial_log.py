@@ -18,11 +18,11 @@ import os
 import re
 import sys
 from collections import Counter
-from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
 from typing import TextIO
 
+import msgspec
 import zenoh
 
 ACCESS_CONTROL_TARGET = "zenoh::net::routing::interceptor::access_control"
@@ -45,8 +45,7 @@ def access_control_enabled(security: dict[str, object]) -> bool:
     return isinstance(access, dict) and access.get("enabled") is True
 
 
-@dataclass(frozen=True)
-class Denials:
+class Denials(msgspec.Struct, frozen=True):
     """What zenoh's access control refused, read from its log.
 
     ``refused``: messages refused, each logged (decided then, or by a decision cached earlier),

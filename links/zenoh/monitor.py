@@ -28,9 +28,9 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
 from typing import Any
 
+import msgspec
 import zenoh
 
 from links.errors import FrameError, LinkClosedError, LinkConfigurationError
@@ -301,8 +301,7 @@ class MonitorPublisher:
         self.close()
 
 
-@dataclass(frozen=True, slots=True)
-class MonitorMessage:
+class MonitorMessage(msgspec.Struct, frozen=True):
     """One decoded monitor sample: where it came from and its JSON object."""
 
     key: str

@@ -17,10 +17,10 @@ from __future__ import annotations
 import contextlib
 import json
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any, Literal
 
+import msgspec
 import zenoh
 
 from links.errors import LinkConfigurationError
@@ -51,8 +51,7 @@ def _empty_extra() -> Mapping[str, Any]:
     return MappingProxyType({})
 
 
-@dataclass(frozen=True)
-class ZenohEndpoints:
+class ZenohEndpoints(msgspec.Struct, frozen=True):
     """Where one zenoh session listens and connects.
 
     ``extra`` maps zenoh config keys (``"transport/link/tls/root_ca_certificate"``,
@@ -63,7 +62,7 @@ class ZenohEndpoints:
     mode: ZenohMode = "peer"
     listen: tuple[str, ...] = (DEFAULT_ENDPOINT,)
     connect: tuple[str, ...] = ()
-    extra: Mapping[str, Any] = field(default_factory=_empty_extra)
+    extra: Mapping[str, Any] = msgspec.field(default_factory=_empty_extra)
 
     def __post_init__(self) -> None:
         if self.mode not in _MODES:
@@ -76,7 +75,7 @@ class ZenohEndpoints:
                 raise LinkConfigurationError(
                     f"zenoh {name} must be a sequence of endpoint strings, got {value!r}"
                 )
-            object.__setattr__(self, name, tuple(value))
+            msgspec.structs.force_setattr(self, name, tuple(value))
         if not self.listen and not self.connect:
             raise LinkConfigurationError("zenoh session needs at least one listen or connect")
         if self.mode == "client" and self.listen:
@@ -89,7 +88,7 @@ class ZenohEndpoints:
                     f"zenoh extra config key {key!r} is reserved: mode, listen, connect and "
                     "scouting are set from the endpoints"
                 )
-        object.__setattr__(self, "extra", MappingProxyType(dict(self.extra)))
+        msgspec.structs.force_setattr(self, "extra", MappingProxyType(dict(self.extra)))
 
     @classmethod
     def hub(

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import replace
 
 import pytest
+from msgspec.structs import replace
 
 from bench.fcc.architecture import Architecture
 from bench.fcc.config import FccConfig, MonitorConfig, OutputMonitorConfig, RedundancyConfig

@@ -7,12 +7,12 @@ command on CAN ID 203, the plant's heave response against an independent design 
 from __future__ import annotations
 
 import cmath
-import dataclasses
 import math
 import re
 from collections.abc import Callable
 from pathlib import Path
 
+import msgspec
 import numpy as np
 import pytest
 from heli_design import collective_design_model, simulated_collective_doublet
@@ -94,7 +94,7 @@ def test_without_a_collective_law_the_collective_is_the_pilots() -> None:
 
 def test_a_lane_whose_collective_departs_is_voted_out_and_isolated() -> None:
     good = Surfaces(0.01, -0.005, 0.002, 0.02)
-    bad = dataclasses.replace(good, collective_rad=good.collective_rad + 5 * DEG)
+    bad = msgspec.structs.replace(good, collective_rad=good.collective_rad + 5 * DEG)
     pilot = Surfaces(collective_rad=0.004)
     commands = {lane: SurfaceCommand(lane, 0, 0.0, bad if lane == "B" else good) for lane in "ABC"}
     authority = Surfaces(3 * DEG, 2 * DEG, 5 * DEG, 1.5 * DEG)
@@ -193,7 +193,10 @@ def test_the_heave_response_is_better_damped_with_the_law(
     sas = load_fcc_config(scenario.fcc, scenario.path, scenario.architecture).laws.helicopter
     assert sas is not None and sas.collective is not None
     figures = {}
-    for label, config in (("with", sas), ("without", dataclasses.replace(sas, collective=None))):
+    for label, config in (
+        ("with", sas),
+        ("without", msgspec.structs.replace(sas, collective=None)),
+    ):
         table = read_signals(flown[label].folder / "signals.csv")
         t = np.asarray(table.column("t_s"))
         w = np.asarray(table.column("w_mps"))

@@ -4,12 +4,12 @@ scenarios flown in lockstep (the damping, the harmonics in the commands, the tra
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import socket
 from collections.abc import Callable
 from pathlib import Path
 
+import msgspec
 import numpy as np
 import pytest
 from heli_design import design_model, pitch_mode, simulated_doublet_fit, zeta_of
@@ -58,7 +58,7 @@ def quick_options(tmp_path: Path) -> RunOptions:
 
 def _fly(name: str, options: RunOptions, out: str) -> RunOutcome:
     scenario = load_scenario(name)
-    run = dataclasses.replace(options, mode=RunMode.LOCKSTEP, out=options.out.parent / out)
+    run = msgspec.structs.replace(options, mode=RunMode.LOCKSTEP, out=options.out.parent / out)
     return run_scenario(scenario, run)
 
 
@@ -299,7 +299,7 @@ def test_a_harmonic_criterion_without_a_rotor_or_a_window_fails_saying_why(
     ):
         path = tmp_path / f"{name}.toml"
         path.write_text(text)
-        options = dataclasses.replace(quick_options, out=tmp_path / name)
+        options = msgspec.structs.replace(quick_options, out=tmp_path / name)
         outcome = run_scenario(load_scenario(path), options)
         (criterion,) = [
             c for c in outcome.summary["criteria"] if c["name"] == "max_rotor_harmonic_cmd_deg"

@@ -267,7 +267,7 @@ def test_the_shipped_linearised_f16_is_what_linearize_writes_now(f16: Aircraft) 
     assert shipped.jsbsim is None
     for part in ("mass", "trim", "longitudinal", "lateral"):
         ours, theirs = getattr(f16, part), getattr(shipped, part)
-        for name in ours.__dataclass_fields__:
+        for name in ours.__struct_fields__:
             a, b = getattr(ours, name), getattr(theirs, name)
             assert b == pytest.approx(a, rel=1e-6, abs=1e-9), (part, name)
     assert shipped.actuators == f16.actuators

@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import control
+import msgspec
 import numpy as np
 import pytest
 import scipy.linalg
@@ -36,7 +36,7 @@ def test_longitudinal_reduces_to_3_42_entry_by_entry() -> None:
     d, m, iy, u0 = ac.longitudinal, ac.mass.m_kg, ac.mass.Iy_kgm2, ac.trim.U0_m_s
     assert d is not None and d.Zq == d.Zwdot == d.Mwdot == d.Mu == 0.0
     w0 = 3.0  # exercise the W0 term as well
-    trim = dataclasses.replace(ac.trim, W0_m_s=w0)
+    trim = msgspec.structs.replace(ac.trim, W0_m_s=w0)
     seed_a = np.array(
         [
             [d.Xu / m, d.Xw / m, -w0, -G],
@@ -72,7 +72,7 @@ def test_mass_matrix_eigenvalues_match_an_independent_solution_of_3_34_to_3_36()
     ac = load_aircraft("boeing747_cruise")  # Zq, Zwdot and Mwdot all non-zero
     d = ac.longitudinal
     assert d is not None and d.Zq != 0.0 and d.Zwdot != 0.0 and d.Mwdot != 0.0
-    trim = dataclasses.replace(ac.trim, theta0_rad=math.radians(2.4), W0_m_s=4.0)
+    trim = msgspec.structs.replace(ac.trim, theta0_rad=math.radians(2.4), W0_m_s=4.0)
     e, a_prime, _, _ = longitudinal_matrices(ac.mass, trim, d)
     ours = np.sort_complex(
         np.linalg.eigvals(np.asarray(longitudinal_state_space(ac.mass, trim, d).A))
@@ -82,7 +82,7 @@ def test_mass_matrix_eigenvalues_match_an_independent_solution_of_3_34_to_3_36()
     np.testing.assert_allclose(ours, generalized, rtol=1e-9)
     np.testing.assert_allclose(ours, laplace, rtol=1e-6)
     # and the mass-matrix terms matter: dropping them moves the short period
-    plain = dataclasses.replace(d, Zq=0.0, Zwdot=0.0, Mwdot=0.0)
+    plain = msgspec.structs.replace(d, Zq=0.0, Zwdot=0.0, Mwdot=0.0)
     plain_evs = np.linalg.eigvals(np.asarray(longitudinal_state_space(ac.mass, trim, plain).A))
     assert np.max(np.abs(np.sort_complex(plain_evs) - ours)) > 1e-3
 
@@ -148,11 +148,15 @@ def test_pure_roll_and_pure_yaw_approximations_and_the_Nv_sign() -> None:
     assert yaw.wn_rad_s == pytest.approx(_modes(ac)["dutch_roll"].wn_rad_s, rel=0.05)
     assert yaw.zeta == pytest.approx(0.1, abs=0.005)
     # Period and damping both fall as 1/sqrt(V) with the derivatives held.
-    fast = pure_yaw(ac.mass, dataclasses.replace(ac.trim, U0_m_s=4 * ac.trim.U0_m_s), ac.lateral)
+    fast = pure_yaw(
+        ac.mass, msgspec.structs.replace(ac.trim, U0_m_s=4 * ac.trim.U0_m_s), ac.lateral
+    )
     assert fast.period_s == pytest.approx(yaw.period_s / 2.0, rel=0.01)
     assert fast.zeta == pytest.approx(yaw.zeta / 2.0, rel=1e-9)
     # Convention: Nv > 0 is weathercock-stable. Flip it and the directional mode diverges.
-    flipped = dataclasses.replace(ac, lateral=dataclasses.replace(ac.lateral, Nv=-ac.lateral.Nv))
+    flipped = msgspec.structs.replace(
+        ac, lateral=msgspec.structs.replace(ac.lateral, Nv=-ac.lateral.Nv)
+    )
     a = np.asarray(lateral_state_space(flipped.mass, flipped.trim, flipped.lateral).A)
     assert np.max(np.linalg.eigvals(a).real) > 0.5
     assert math.isnan(pure_yaw(flipped.mass, flipped.trim, flipped.lateral).wn_rad_s)

@@ -3,10 +3,10 @@ and lockstep repeatability on the nonlinear plant."""
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from pathlib import Path
 
+import msgspec
 import numpy as np
 import pytest
 
@@ -100,10 +100,12 @@ def test_two_lockstep_runs_on_the_jsbsim_plant_are_identical(
     scenario = load_scenario("f16_pitch_sas")
     texts = []
     for index in range(2):
-        options = dataclasses.replace(
+        options = msgspec.structs.replace(
             quick_options, duration_s=3.0, out=tmp_path / f"run{index}", mavlink_url=None
         )
-        options = dataclasses.replace(options, mavlink=False)
-        outcome = run_scenario(dataclasses.replace(scenario, compare_without_sas=False), options)
+        options = msgspec.structs.replace(options, mavlink=False)
+        outcome = run_scenario(
+            msgspec.structs.replace(scenario, compare_without_sas=False), options
+        )
         texts.append((outcome.folder / "signals.csv").read_bytes())
     assert texts[0] == texts[1]

@@ -5,11 +5,11 @@ measured against it instead of against the pre-event state."""
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
+from msgspec.structs import replace
 
 from bench.recording import read_signals
 from bench.run_description import describe

@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
 from pathlib import Path
 
+import msgspec
 import pytest
 
 from bench.paths import configs_dir
@@ -33,7 +33,7 @@ def test_the_required_scenarios_are_shipped() -> None:
 @pytest.mark.parametrize("name", SCENARIOS)
 def test_scenario_passes_in_lockstep(name: str, quick_options: RunOptions) -> None:
     scenario = load_scenario(name)
-    outcome = run_scenario(scenario, dataclasses.replace(quick_options, mode=RunMode.LOCKSTEP))
+    outcome = run_scenario(scenario, msgspec.structs.replace(quick_options, mode=RunMode.LOCKSTEP))
     summary = outcome.summary
     failed = [c for c in summary["criteria"] if not c["passed"]]
     assert summary["verdict"] == "pass", failed
@@ -103,7 +103,7 @@ def test_two_lockstep_runs_with_the_same_seed_are_identical(tmp_path: Path) -> N
 
 def test_signals_hold_the_required_columns_and_lane_votes(quick_options: RunOptions) -> None:
     scenario = load_scenario("triplex_gyro_hardover")
-    outcome = run_scenario(scenario, dataclasses.replace(quick_options, duration_s=6.0))
+    outcome = run_scenario(scenario, msgspec.structs.replace(quick_options, duration_s=6.0))
     table = read_signals(outcome.folder / "signals.csv")
     for column in (
         "t_s",

@@ -14,11 +14,11 @@ import math
 import socket
 import time
 from collections.abc import Callable
-from dataclasses import replace
 from typing import Any
 
 import pytest
 from mavlink_support import ClientProcess, aircraft_state, lane_sample
+from msgspec.structs import replace
 
 from links.errors import LinkConfigurationError
 from links.mavlink import (
