@@ -12,11 +12,15 @@ the same run:
 * **Execution time p99** of the default real-time run's cycles over its 1 ms period.
   Target: at most 40 %.
 * **Time to the first cycle** of ``hilbench run`` (the default real-time job, its warm-up and
-  capacity check included) against a process that only imports the wire libraries (numpy,
-  python-can, pymavlink, zenoh). Target: at most 1.5 x. Both run with Python's bytecode cache
-  on (in a folder of the benchmark's own, warmed by a first run of each that is not counted),
-  as on a user's machine: with ``PYTHONDONTWRITEBYTECODE`` set, every start would recompile
-  the bench's modules (about 0.2 s here) while the installed libraries keep theirs.
+  capacity check included) against the time a process takes to import the wire libraries
+  (numpy, python-can, pymavlink, zenoh) alone. Both are the process's age read the same way
+  (``bench.runner.process_age``), at the first cycle and right after the imports: timing the
+  importing process from outside would add its exit (about 35 ms with zenoh and numpy
+  loaded) to the baseline alone. Target: at most 1.5 x. Both run with Python's bytecode
+  cache on (in a folder of the benchmark's own, warmed by a first run of each that is not
+  counted), as on a user's machine: with ``PYTHONDONTWRITEBYTECODE`` set, every start would
+  recompile the bench's modules (about 0.2 s here) while the installed libraries keep
+  theirs.
 
 Runs alternate with their baselines, so a noisy stretch of the machine hits both alike.
 """
@@ -107,11 +111,23 @@ def rig_summary(mode: RunMode, duration_s: float) -> dict[str, object]:
         return run_scenario(load_scenario(DEFAULT_SCENARIO), options).summary
 
 
-def startup_s(command: list[str], env: dict[str, str]) -> float:
-    """Wall seconds of ``command`` as a fresh process (its own start included)."""
-    start = time.perf_counter()
-    subprocess.run(command, check=True, capture_output=True, timeout=300, env=env)
-    return time.perf_counter() - start
+def wire_imports_s(env: dict[str, str]) -> float:
+    """Seconds from the start of a fresh process to the end of its wire imports, read by the
+    process itself as the run reads its start-up (``process_age_s``)."""
+    script = (
+        f"{WIRE_IMPORTS}\n"
+        "from bench.runner.process_age import process_age_s\n"
+        "print(process_age_s())"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script],
+        check=True,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=env,
+    )
+    return float(done.stdout)
 
 
 def bytecode_env(cache: Path) -> dict[str, str]:
@@ -171,13 +187,13 @@ def measure(profile: BenchProfile) -> list[BenchRow]:
     with tempfile.TemporaryDirectory(prefix="hilbench-bench-pyc-") as cache:
         env = bytecode_env(Path(cache))
         first_cycle_s(env)  # fills the bytecode cache; not counted
-        startup_s([sys.executable, "-c", WIRE_IMPORTS], env)
+        wire_imports_s(env)
         for repeat in range(profile.repeats):
             for bench_first in (repeat % 2 == 0, repeat % 2 == 1):
                 if bench_first:
                     starts.append(first_cycle_s(env))
                 else:
-                    imports.append(startup_s([sys.executable, "-c", WIRE_IMPORTS], env))
+                    imports.append(wire_imports_s(env))
     cpu, raw = statistics.median(rig_cpu), statistics.median(raw_cpu)
     load = statistics.median(loads)
     start, wire = statistics.median(starts), statistics.median(imports)
@@ -215,11 +231,12 @@ def measure(profile: BenchProfile) -> list[BenchRow]:
             "s",
             finite(start),
             finite(wire),
-            "a process importing numpy, can, pymavlink, zenoh",
+            "importing numpy, can, pymavlink, zenoh",
             f"<= {STARTUP_TARGET:g} x",
             start <= STARTUP_TARGET * wire,
             f"the default real-time job from process start to its first cycle (warm-up and "
-            f"capacity check included), bytecode cache on for both, medians of "
+            f"capacity check included) against a process from its start to the end of its "
+            f"imports, both read by the process itself; bytecode cache on for both, medians of "
             f"{profile.repeats}, alternating",
         ),
     ]

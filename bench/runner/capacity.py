@@ -29,8 +29,10 @@ import msgspec
 from bench.errors import BenchError
 from bench.runner.loop_timing import TimingStats
 
-WARM_UP_SKIP_S = 0.1
-"""The first part of the warm-up, whose cycles are still cold, is not measured."""
+WARM_UP_SKIP_S = 0.05
+"""The first part of the warm-up, whose cycles are still cold, is not measured (the default
+scenario at 1 kHz, 2026-12-18: median execution 139 us over cycles 0-24, 101-110 us from
+then on)."""
 PROBE_S = 1.0
 """Lanes elsewhere: the check is made on this much of the run."""
 PROBE_MAX_BEHIND_PERIODS = 10.0

@@ -63,7 +63,7 @@ _MONITOR_TIMING_WINDOW = 1000
 _MONITOR_LATENCY_WINDOW = 200
 """Latest latencies per lane the live latency percentiles cover."""
 EXIT_FAIL = 1
-WARM_UP_S = 0.3
+WARM_UP_S = 0.25
 """Simulated seconds of the lockstep warm-up before a real-time run (the capacity check
 measures the part after ``WARM_UP_SKIP_S``)."""
 
