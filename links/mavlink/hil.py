@@ -144,6 +144,8 @@ class HilEndpoint:
         self.armed = False
         """True once the autopilot has answered armed; its disarmed replies are refused since."""
         self.latest: ActuatorReply | None = None
+        self.first: ActuatorReply | None = None
+        """The first valid reply (the start-up reports it: several may arrive between polls)."""
 
     @property
     def address(self) -> tuple[str, int]:
@@ -225,6 +227,8 @@ class HilEndpoint:
         self.armed = self.armed or reply.armed
         self.counters.replies += 1
         self.latest = reply
+        if self.first is None:
+            self.first = reply
         return reply
 
     def step_lockstep(

@@ -99,12 +99,12 @@ def start_up(
     while True:
         step += 1
         endpoint.send_sensors(samples, trim, step * dt_s)
-        reply = endpoint.poll()
+        endpoint.poll()
         now = time.monotonic()
         if arming is not None:
             arming.poll()
-        if reply is not None and first is None:
-            first = (step, reply.time_usec, now)
+        if endpoint.first is not None and first is None:  # the earliest of those arrived
+            first = (step, endpoint.first.time_usec, now)
         if endpoint.armed and first is not None:
             break
         if not endpoint.connected:

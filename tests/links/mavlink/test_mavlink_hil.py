@@ -296,3 +296,27 @@ def test_start_up_names_a_silent_or_vanished_autopilot() -> None:
         else:
             assert str(failed.value).startswith("no reply: no HIL_ACTUATOR_CONTROLS to ")
             assert endpoint.counters.sensor_steps >= 2 and endpoint.counters.lockstep_timeouts == 0
+
+
+def test_start_up_reports_the_earliest_of_the_replies_waiting_at_its_poll() -> None:
+    """Two replies already waiting when the start-up first looks: the first reply is the
+    earlier one (the endpoint's latest is the other), whatever the host's speed."""
+    endpoint = HilEndpoint(HilConfig(port=0))
+    client = socket.create_connection(endpoint.address, timeout=WAIT_S)
+    try:
+        assert endpoint.wait_for_autopilot(WAIT_S)
+        mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
+        armed = 1 | 128  # custom mode, MAV_MODE_FLAG_SAFETY_ARMED
+        for time_usec in (5_000, 10_000):
+            reply = mavlink2.MAVLink_hil_actuator_controls_message(time_usec, [0.0] * 16, armed, 1)
+            client.sendall(reply.pack(mav))
+        deadline = time.monotonic() + WAIT_S
+        while endpoint.counters.replies < 2 and time.monotonic() < deadline:
+            endpoint.poll()  # both taken in, as a start-up busy elsewhere would find them
+        assert endpoint.latest is not None and endpoint.latest.time_usec == 10_000
+        report = start_up(endpoint, None, aircraft_state(), 0.005, StartUpTimeouts())
+    finally:
+        client.close()
+        endpoint.close()
+    assert report.first_reply_time_usec == 5_000
+    assert report.first_reply_step == report.armed_step == report.steps == 1
