@@ -43,7 +43,7 @@ from bench.benchmarks.results import BenchRow, finite
 from bench.benchmarks.rig_runs import DEFAULT_SCENARIO, free_tcp_endpoint, udp_sink
 from bench.runner.run import RunOptions, run_scenario
 from bench.scenario.loader import load_scenario
-from bench.scenario.model import RunMode
+from bench.scenario.model import OverloadAction, RunMode
 
 CPU_TARGET = 0.5
 LOAD_TARGET = 0.40
@@ -107,6 +107,8 @@ def rig_summary(mode: RunMode, duration_s: float) -> dict[str, object]:
             zenoh_endpoint=free_tcp_endpoint(),
             mavlink_url=f"udpout:127.0.0.1:{port}",
             report=False,
+            force=True,  # a benchmark measures what the host does: no refusal, no stop
+            on_overload=OverloadAction.CONTINUE,
         )
         return run_scenario(load_scenario(DEFAULT_SCENARIO), options).summary
 

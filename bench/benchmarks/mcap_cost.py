@@ -31,7 +31,7 @@ from bench.benchmarks.rig_runs import DEFAULT_SCENARIO, udp_sink
 from bench.runner.cpu_split import CpuSplit
 from bench.runner.run import RunOptions, run_scenario
 from bench.scenario.loader import load_scenario
-from bench.scenario.model import RunMode
+from bench.scenario.model import OverloadAction, RunMode
 
 CLIENT_TIMEOUT_S = 20.0
 
@@ -92,6 +92,8 @@ def _summary(
             report=False,
             mcap=recording,
             foxglove_port=live_port,
+            force=True,  # a benchmark measures what the host does: no refusal, no stop
+            on_overload=OverloadAction.CONTINUE,
         )
         client = _Subscriber(live_port) if live_port is not None and _has_websockets() else None
         summary = run_scenario(load_scenario(DEFAULT_SCENARIO), options).summary

@@ -13,7 +13,7 @@ from typing import Any
 from bench.paths import configs_dir
 from bench.runner.run import RunOptions, run_scenario
 from bench.scenario.loader import load_scenario
-from bench.scenario.model import RunMode
+from bench.scenario.model import OverloadAction, RunMode
 
 DEFAULT_SCENARIO = "triplex_pitch_sas"
 
@@ -47,6 +47,8 @@ def run_rig(scenario: str | Path, mode: RunMode, duration_s: float) -> dict[str,
             zenoh=False,
             mavlink_url=f"udpout:127.0.0.1:{port}",
             report=False,
+            force=True,  # a benchmark measures what the host does: no refusal, no stop
+            on_overload=OverloadAction.CONTINUE,
         )
         return run_scenario(loaded, options).summary
 

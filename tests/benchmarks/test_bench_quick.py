@@ -1,4 +1,5 @@
-"""Smoke test: ``hilbench bench --quick`` produces every row with finite numbers (no timing)."""
+"""Smoke tests: every benchmark section produces its rows with finite numbers (no timing), and
+``hilbench bench --quick`` runs the sections asked for."""
 
 from __future__ import annotations
 
@@ -7,8 +8,10 @@ import math
 from pathlib import Path
 
 import pytest
+from msgspec.structs import replace
 
-from bench.benchmarks.suite import SECTIONS
+from bench.benchmarks.profile import QUICK
+from bench.benchmarks.suite import SECTIONS, run_suite
 from bench.cli import main
 
 EXPECTED_PREFIXES = (
@@ -54,13 +57,24 @@ OWN_TESTS = {"jsbsim", "mcap"}
 """Sections whose rows their own tests check (``test_bench_jsbsim.py``, ``test_mcap_bench.py``):
 left out here, so the suite flies them once."""
 
+SMOKE = replace(
+    QUICK,
+    name="smoke",
+    repeats=1,
+    lockstep_s=0.5,
+    realtime_s=1.0,
+    memory_s=3.0,
+    memory_window_s=1.0,
+    scaling_s=0.25,
+    process_lanes_s=2.0,
+)
+"""Shorter than ``--quick`` (which took two minutes of the suite): every section's code and
+rows, with one repeat of each measurement. The command line's ``--quick`` path is checked
+below on single sections."""
 
-def test_bench_quick_produces_every_row(tmp_path: Path, capsys: object) -> None:
-    out = tmp_path / "bench.json"
-    sections = ",".join(name for name in SECTIONS if name not in OWN_TESTS)
-    assert main(["bench", "--quick", "--only", sections, "--json", str(out)]) == 0
-    document = json.loads(out.read_text(encoding="utf-8"))
-    rows = document["rows"]
+
+def test_every_section_produces_its_rows() -> None:
+    rows = [row.to_dict() for row in run_suite(SMOKE, [s for s in SECTIONS if s not in OWN_TESTS])]
     names = [row["name"] for row in rows]
     for prefix in EXPECTED_PREFIXES:
         assert any(name.startswith(prefix) for name in names), prefix
@@ -71,14 +85,16 @@ def test_bench_quick_produces_every_row(tmp_path: Path, capsys: object) -> None:
         numbers = [row[key] for key in ("bench", "baseline", "ratio") if row[key] is not None]
         assert numbers, row
         assert all(math.isfinite(value) for value in numbers), row
-    assert set(document["machine"]) >= {"cores", "python", "date", "host_speed"}
 
 
 def test_bench_only_runs_the_sections_asked_for(tmp_path: Path) -> None:
     out = tmp_path / "codecs.json"
     assert main(["bench", "--quick", "--only", "codecs", "--json", str(out)]) == 0
-    names = [row["name"] for row in json.loads(out.read_text(encoding="utf-8"))["rows"]]
+    document = json.loads(out.read_text(encoding="utf-8"))
+    names = [row["name"] for row in document["rows"]]
     assert names and all(name.startswith(("CANaerospace", "MAVLink")) for name in names)
+    assert set(document["machine"]) >= {"cores", "python", "date", "host_speed"}
+    assert document["profile"] == "quick"
 
 
 def test_bench_only_names_the_sections_on_a_typo(capsys: pytest.CaptureFixture[str]) -> None:
