@@ -112,3 +112,23 @@ def test_a_loop_cpu_the_process_may_not_use_is_refused_naming_the_key() -> None:
     wrong = replace(base, timing=replace(base.timing, loop_cpu=max(CPUS) + 1000))
     with pytest.raises(ScenarioError, match=r"timing\.loop_cpu.*CPU \d+: this process may use"):
         describe(wrong)
+
+
+def test_the_description_says_which_buses_may_start_threads() -> None:
+    """The run builds its rig on the loop's CPU unless its buses may start threads (zenoh's
+    sessions, any interface not known to start none): those threads belong on the other CPUs."""
+    base = load_scenario("triplex_pitch_sas")
+    for interface, starts_threads in (
+        ("inprocess", False),
+        ("virtual", False),
+        ("udp_multicast", False),
+        ("zenoh", True),
+        ("socketcand", True),  # a plugin the bench does not know: assumed to start some
+    ):
+        scenario = replace(base, can=replace(base.can, interface=interface))
+        assert describe(scenario).opens_threads is starts_threads, interface
+    assert (
+        not describe(replace(base, can=replace(base.can, interface="zenoh")))
+        .in_process()
+        .opens_threads
+    )
