@@ -63,8 +63,11 @@ def test_a_process_on_the_loops_cpu_shows_as_run_queue_wait(tmp_path: Path) -> N
         burner.wait()
     assert run.returncode in (0, 1), run.stderr[-2000:]
     summary = json.loads(run.stdout)
-    queue = summary["timing"]["run_queue"]  # seen here: 0.48-0.53 s, 54-94 preemptions
-    assert queue["involuntary_switches"] >= 10
+    queue = summary["timing"]["run_queue"]
+    # seen here: 0.48-0.53 s of wait; 54-94 preemptions with the cycles of 2026-12-18 08:00,
+    # 8 with those of 11:20, cheaper: a loop that sleeps between short cycles mostly waits at
+    # its wake-ups (the wait) and is seldom cut off while it runs (the preemptions)
+    assert queue["involuntary_switches"] >= 1
     assert queue["wait_s"] >= 0.2  # of the run's 2 s at least
 
 
