@@ -37,13 +37,14 @@ import time
 from pathlib import Path
 
 import can
+from msgspec.structs import replace
 
 from bench.benchmarks.profile import BenchProfile
 from bench.benchmarks.results import BenchRow, finite
-from bench.benchmarks.rig_runs import DEFAULT_SCENARIO, free_tcp_endpoint, udp_sink
-from bench.runner.run import RunOptions, run_scenario
+from bench.benchmarks.rig_runs import DEFAULT_SCENARIO, MEASURED, free_tcp_endpoint, udp_sink
+from bench.runner.run import run_scenario
 from bench.scenario.loader import load_scenario
-from bench.scenario.model import OverloadAction, RunMode
+from bench.scenario.model import RunMode
 
 CPU_TARGET = 0.5
 LOAD_TARGET = 0.40
@@ -100,15 +101,13 @@ def rig_summary(mode: RunMode, duration_s: float) -> dict[str, object]:
     """The default scenario with its defaults (zenoh on a free loopback port, MAVLink to a
     local sink, recording and CAN logs on), no report."""
     with tempfile.TemporaryDirectory(prefix="hilbench-bench-") as tmp, udp_sink() as port:
-        options = RunOptions(
+        options = replace(
+            MEASURED,
             mode=mode,
             duration_s=duration_s,
             out=Path(tmp) / "run",
             zenoh_endpoint=free_tcp_endpoint(),
             mavlink_url=f"udpout:127.0.0.1:{port}",
-            report=False,
-            force=True,  # a benchmark measures what the host does: no refusal, no stop
-            on_overload=OverloadAction.CONTINUE,
         )
         return run_scenario(load_scenario(DEFAULT_SCENARIO), options).summary
 

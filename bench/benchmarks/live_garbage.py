@@ -18,13 +18,15 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from msgspec.structs import replace
+
 from bench.benchmarks.profile import BenchProfile
 from bench.benchmarks.results import BenchRow
+from bench.benchmarks.rig_runs import MEASURED
 from bench.paths import configs_dir
-from bench.runner.run import RunOptions, run_scenario
+from bench.runner.run import run_scenario
 from bench.runner.verdict import TIMING_CRITERIA
 from bench.scenario.loader import load_scenario
-from bench.scenario.model import OverloadAction
 
 INJECT_S = 2.0
 RATE_HZ = 50.0
@@ -79,13 +81,11 @@ def _run(
         assert peer.stdout is not None
         peer.stdout.readline()  # "ready": its MAVLink port is bound
     try:
-        options = RunOptions(
+        options = replace(
+            MEASURED,
             out=folder / ("with" if with_peer else "without"),
             zenoh_endpoint=endpoint,
             mavlink_url=f"udpout:127.0.0.1:{port}",
-            report=False,
-            force=True,
-            on_overload=OverloadAction.CONTINUE,
         )
         scenario = load_scenario(live_garbage_scenario(folder, duration_s))
         summary = run_scenario(scenario, options).summary

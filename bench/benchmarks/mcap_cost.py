@@ -25,13 +25,15 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from msgspec.structs import replace
+
 from bench.benchmarks.profile import BenchProfile
 from bench.benchmarks.results import BenchRow, finite
-from bench.benchmarks.rig_runs import DEFAULT_SCENARIO, udp_sink
+from bench.benchmarks.rig_runs import DEFAULT_SCENARIO, MEASURED, udp_sink
 from bench.runner.cpu_split import CpuSplit
-from bench.runner.run import RunOptions, run_scenario
+from bench.runner.run import run_scenario
 from bench.scenario.loader import load_scenario
-from bench.scenario.model import OverloadAction, RunMode
+from bench.scenario.model import RunMode
 
 CLIENT_TIMEOUT_S = 20.0
 
@@ -83,17 +85,15 @@ def _summary(
     live = recording and mode is RunMode.REALTIME
     with tempfile.TemporaryDirectory(prefix="hilbench-bench-") as tmp, udp_sink() as port:
         live_port = _free_tcp_port() if live else None
-        options = RunOptions(
+        options = replace(
+            MEASURED,
             mode=mode,
             duration_s=duration_s,
             out=Path(tmp) / "run",
             zenoh=False,
             mavlink_url=f"udpout:127.0.0.1:{port}",
-            report=False,
             mcap=recording,
             foxglove_port=live_port,
-            force=True,  # a benchmark measures what the host does: no refusal, no stop
-            on_overload=OverloadAction.CONTINUE,
         )
         client = _Subscriber(live_port) if live_port is not None and _has_websockets() else None
         summary = run_scenario(load_scenario(DEFAULT_SCENARIO), options).summary

@@ -10,12 +10,17 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+from msgspec.structs import replace
+
 from bench.paths import configs_dir
 from bench.runner.run import RunOptions, run_scenario
 from bench.scenario.loader import load_scenario
 from bench.scenario.model import OverloadAction, RunMode
 
 DEFAULT_SCENARIO = "triplex_pitch_sas"
+MEASURED = RunOptions(report=False, force=True, on_overload=OverloadAction.CONTINUE)
+"""What every benchmark run shares: no report, and a benchmark measures what the host does, so
+the capacity check refuses nothing (its figures stay in the summary) and a late run flies on."""
 
 
 @contextmanager
@@ -40,15 +45,13 @@ def run_rig(scenario: str | Path, mode: RunMode, duration_s: float) -> dict[str,
     """Run ``scenario`` (a shipped name or a TOML path) and return its summary."""
     loaded = load_scenario(scenario)
     with tempfile.TemporaryDirectory(prefix="hilbench-bench-") as tmp, udp_sink() as port:
-        options = RunOptions(
+        options = replace(
+            MEASURED,
             mode=mode,
             duration_s=duration_s,
             out=Path(tmp) / "run",
             zenoh=False,
             mavlink_url=f"udpout:127.0.0.1:{port}",
-            report=False,
-            force=True,  # a benchmark measures what the host does: no refusal, no stop
-            on_overload=OverloadAction.CONTINUE,
         )
         return run_scenario(loaded, options).summary
 
