@@ -10,6 +10,7 @@ import math
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 from lane_runs import free_udp_port, untimed_failures
 
@@ -19,7 +20,7 @@ from bench.benchmarks.live_garbage import (
     RATE_HZ,
     live_garbage_scenario,
 )
-from bench.recording import read_signals
+from bench.recording import read_events, read_signals
 from bench.runner.run import RunOptions, run_scenario
 from bench.scenario.loader import load_scenario
 from bench.scenario.model import OverloadAction
@@ -82,9 +83,30 @@ def test_garbage_on_the_live_buses_is_counted_and_changes_nothing(
     mavlink = summary["mavlink"]
     assert mavlink["bad_crc"] >= sent["mavlink"].get("bad_crc", 0) > 0
     assert mavlink["garbage_bytes"] > 0 and mavlink["packets"] == 0  # nothing of it accepted
-    # nothing non-finite reached the laws: the voted rates and commands stayed finite, and
-    # every row of the 10 s is in the folder
+    # nothing non-finite reached the laws: the commands stayed finite, a vote is missing
+    # only where no lane had a usable sample, and every row of the 10 s is in the folder
     table = read_signals(outcome.folder / "signals.csv")
     assert len(table.column("t_s")) == round(summary["sim_time_s"] * 100)
-    for column in ("q_dps_voted", "eta_cmd_deg"):
-        assert all(math.isfinite(v) for v in table.column(column)), column
+    assert all(math.isfinite(v) for v in table.column("eta_cmd_deg"))
+    events = read_events(outcome.folder / "events.jsonl").events
+    for t_s, voted in zip(table.column("t_s"), table.column("q_dps_voted"), strict=True):
+        if not math.isfinite(voted):
+            assert not healthy_lanes(events, float(t_s)), (t_s, voted)
+
+
+def healthy_lanes(events: list[dict[str, Any]], t_s: float) -> set[str]:
+    """The lanes healthy after the events up to ``t_s``.
+
+    A vote is missing (NaN in ``signals.csv``) when no lane offered a usable sample: then
+    every lane is suspect (no data) or failed. A non-finite value let into the vote would
+    leave a NaN vote with the lanes healthy, since nothing compares unequal to NaN.
+    """
+    healthy = set("ABC")
+    for event in events:
+        if event["t_s"] > t_s + 1e-9:
+            break
+        if event["kind"] in ("lane_suspect", "lane_failed"):
+            healthy.discard(event["lane"])
+        elif event["kind"] == "lane_reinstated":
+            healthy.add(event["lane"])
+    return healthy
