@@ -73,11 +73,18 @@ def _fix_hint(config: BusConfig) -> str:
 
 
 def open_bus(config: BusConfig) -> can.BusABC:
-    """Open the bus ``config`` describes, or raise LinkConfigurationError saying how to fix it."""
+    """Open the bus ``config`` describes, or raise LinkConfigurationError saying how to fix it.
+
+    The bench's own ``inprocess`` buses are built directly: ``can.Bus`` would first merge in
+    the user's python-can configuration (``can.rc``, ``CAN_*`` variables, ``~/.canrc``,
+    read from disk for every bus, 0.7 ms each), which may set nothing a bench bus takes.
+    """
     kwargs: dict[str, Any] = dict(config.extra)
     if config.receive_own_messages:
         kwargs["receive_own_messages"] = True
     try:
+        if config.interface == "inprocess":
+            return InProcessBus(channel=config.channel, bitrate=config.bitrate, **kwargs)
         return can.Bus(
             interface=config.interface,
             channel=config.channel,

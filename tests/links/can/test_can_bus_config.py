@@ -5,6 +5,7 @@ from __future__ import annotations
 import uuid
 from pathlib import Path
 
+import can
 import pytest
 
 from links.can.bus import BusConfig, LaneBuses, lane_bus_configs, open_bus
@@ -65,3 +66,18 @@ def test_bad_id_map_names_the_file_and_the_key(tmp_path: Path, id_map: IdMap) ->
         load_id_map(path)
     with pytest.raises(LinkConfigurationError, match="cannot read"):
         load_id_map(tmp_path / "absent.toml")
+
+
+def test_inprocess_bench_buses_take_nothing_from_the_users_python_can_config(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # what ~/.canrc or can.ini would put in can.rc; can.Bus merges it into every bus it opens
+    monkeypatch.setitem(can.rc, "receive_own_messages", True)
+    config = BusConfig(interface="inprocess", channel="hilbench-test-rc")
+    frame = can.Message(arbitration_id=0x12C, data=bytes(8), is_extended_id=False)
+    with open_bus(config) as bench_bus:
+        bench_bus.send(frame)
+        assert bench_bus.recv(0.0) is None  # as configured: not its own frames
+    with can.Bus(interface="inprocess", channel="hilbench-test-rc") as user:
+        user.send(frame)
+        assert user.recv(0.0) is frame  # the same interface through can.Bus takes the setting
