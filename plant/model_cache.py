@@ -77,9 +77,10 @@ def cached_state_space(
         path = cache_dir() / f"{cache_key(recipe, continuous)}.npz"
     except RuntimeError:  # no home directory to keep a cache in
         return _as_matrices(compute())
-    found = _load(path)
-    if found is not None:
-        return found
+    try:
+        return _entry(path)
+    except _MissingEntryError:
+        pass
     matrices = _as_matrices(compute())
     try:
         _store(path, matrices)
@@ -117,6 +118,23 @@ def _version(distribution: str) -> str:
 def _as_matrices(arrays: Sequence[FloatArray]) -> StateSpaceMatrices:
     a, b, c, d = (np.asarray(array, dtype=np.float64) for array in arrays)
     return a, b, c, d
+
+
+class _MissingEntryError(Exception):
+    """No usable entry at a path (so that :func:`_entry` remembers only what it found)."""
+
+
+@functools.lru_cache(maxsize=256)
+def _entry(path: Path) -> StateSpaceMatrices:
+    """The entry at ``path``, read once per process (a real-time run builds its rig twice,
+    warm-up and run); its arrays are read-only, as they are shared. An entry is named by
+    the hash of all it holds, so what was read stays true."""
+    found = _load(path)
+    if found is None:
+        raise _MissingEntryError(path)
+    for matrix in found:
+        matrix.flags.writeable = False
+    return found
 
 
 def _load(path: Path) -> StateSpaceMatrices | None:

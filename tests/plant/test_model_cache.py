@@ -237,3 +237,23 @@ def test_the_run_path_imports_neither_python_control_nor_scipy() -> None:
         [sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, check=True
     )
     assert done.stdout.strip() == "[]"
+
+
+def test_an_entry_is_read_once_per_process_and_shared_read_only(cache: Path) -> None:
+    continuous = _continuous()
+    computed: list[int] = []
+
+    def compute() -> tuple[np.ndarray, ...]:
+        computed.append(1)
+        return _fresh(continuous, DT)
+
+    cached_state_space("zoh dt=0.001 shared", continuous, compute)  # computed and stored
+    (entry,) = _entries(cache)
+    first = cached_state_space("zoh dt=0.001 shared", continuous, compute)  # read from disk
+    entry.unlink()  # the second rig of a run does not go back to the disk for it
+    second = cached_state_space("zoh dt=0.001 shared", continuous, compute)
+    assert computed == [1]
+    assert all(a is b for a, b in zip(first, second, strict=True))
+    with pytest.raises(ValueError, match="read-only"):
+        first[0][0, 0] = 1.0
+    _assert_bit_identical(second, _fresh(continuous, DT))
