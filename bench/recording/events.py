@@ -44,11 +44,11 @@ def make_event(
 class EventWriter:
     """Appends event records to ``events.jsonl``; safe to call from more than one thread."""
 
-    def __init__(self, path: Path) -> None:
+    def __init__(self, path: Path, *, durable: bool = True) -> None:
         self.path = path
         self._lock = threading.Lock()
         self._events: list[dict[str, Any]] = []
-        self._file = LineFile(path)
+        self._file = LineFile(path, durable=durable)
 
     @property
     def events(self) -> list[dict[str, Any]]:

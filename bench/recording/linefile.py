@@ -17,10 +17,15 @@ from bench.recording.errors import RecorderClosedError
 
 
 class LineFile:
-    """A raw, unbuffered file opened for writing whole lines; closing twice is harmless."""
+    """A raw, unbuffered file opened for writing whole lines; closing twice is harmless.
 
-    def __init__(self, path: Path) -> None:
+    ``durable=False`` skips the fsync at close (0.5-2 ms a file here): for files thrown away
+    at once, such as the warm-up's rows.
+    """
+
+    def __init__(self, path: Path, *, durable: bool = True) -> None:
         self.path = path
+        self.durable = durable
         self._file: io.FileIO | None = io.FileIO(path, "w+")
 
     @property
@@ -38,14 +43,16 @@ class LineFile:
             view = view[written or 0 :]
 
     def close(self) -> None:
-        """Drop a partial last line if an interrupted write left one, fsync and close."""
+        """Drop a partial last line if an interrupted write left one, fsync (when durable)
+        and close."""
         file = self._file
         if file is None:
             return
         self._file = None
         try:
             _truncate_partial_line(file)
-            os.fsync(file.fileno())
+            if self.durable:
+                os.fsync(file.fileno())
         finally:
             file.close()
 

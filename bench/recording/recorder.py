@@ -32,8 +32,8 @@ class RunRecorder:
 
     Made for a synchronous loop: :meth:`append_row` only formats and buffers; :meth:`event`
     goes to the OS at once. Call :meth:`close` in a ``finally`` (or use ``with``): it flushes,
-    fsyncs and closes both files, and is harmless to repeat. :meth:`write_summary` works before
-    or after :meth:`close`.
+    fsyncs (unless ``durable=False``, for a folder thrown away at once) and closes both files,
+    and is harmless to repeat. :meth:`write_summary` works before or after :meth:`close`.
     """
 
     def __init__(
@@ -43,15 +43,18 @@ class RunRecorder:
         *,
         chunk_rows: int = DEFAULT_CHUNK_ROWS,
         mirror: RecordMirror | None = None,
+        durable: bool = True,
     ) -> None:
         self._mirror = mirror
         missing = [name for name in REQUIRED_SIGNAL_COLUMNS if name not in columns]
         if missing:
             raise SignalSchemaError(f"signal columns miss required ones: {', '.join(missing)}")
         self.folder = folder
-        self._signals = SignalWriter(folder.signals_path, columns, chunk_rows=chunk_rows)
+        self._signals = SignalWriter(
+            folder.signals_path, columns, chunk_rows=chunk_rows, durable=durable
+        )
         try:
-            self._events = EventWriter(folder.events_path)
+            self._events = EventWriter(folder.events_path, durable=durable)
         except BaseException:
             self._signals.close()
             raise

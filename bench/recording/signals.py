@@ -86,7 +86,12 @@ class SignalWriter:
     """
 
     def __init__(
-        self, path: Path, columns: Sequence[str], *, chunk_rows: int = DEFAULT_CHUNK_ROWS
+        self,
+        path: Path,
+        columns: Sequence[str],
+        *,
+        chunk_rows: int = DEFAULT_CHUNK_ROWS,
+        durable: bool = True,
     ) -> None:
         if chunk_rows < 1:
             raise SignalSchemaError(f"chunk_rows must be at least 1, got {chunk_rows}")
@@ -95,7 +100,7 @@ class SignalWriter:
         self._chunk_rows = chunk_rows
         self._pending: list[str] = []
         self._rows = 0
-        self._file = LineFile(path)
+        self._file = LineFile(path, durable=durable)
         header = io.StringIO()
         csv.writer(header, lineterminator="\n").writerow(self.columns)
         self._file.write(header.getvalue().encode("ascii"))

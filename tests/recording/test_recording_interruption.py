@@ -18,6 +18,7 @@ import pytest
 from recording_data import recording_columns, synthetic_rows
 
 from bench.recording import (
+    REQUIRED_SIGNAL_COLUMNS,
     RunFolder,
     RunRecorder,
     SignalSchemaError,
@@ -198,3 +199,27 @@ def test_summary_schema_is_checked(tmp_path: Path, change: dict[str, Any], messa
     with pytest.raises(SummaryError, match="criteria"):
         write_summary(tmp_path / "summary.json", summary)
     assert not (tmp_path / "summary.json").exists()
+
+
+@pytest.mark.parametrize("durable", [True, False])
+def test_closing_fsyncs_both_files_unless_the_folder_is_a_throwaway(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, durable: bool
+) -> None:
+    synced: list[str] = []
+    real_fsync = os.fsync
+
+    def fsync(descriptor: int) -> None:
+        synced.append(os.readlink(f"/proc/self/fd/{descriptor}"))
+        real_fsync(descriptor)
+
+    folder = RunFolder.create("sync", out=tmp_path / "run")
+    recorder = RunRecorder(folder, REQUIRED_SIGNAL_COLUMNS, durable=durable)
+    recorder.append_row([0.0] * len(REQUIRED_SIGNAL_COLUMNS))
+    recorder.event(0.0, "a")
+    monkeypatch.setattr(os, "fsync", fsync)
+    recorder.close()
+    monkeypatch.undo()
+    expected = [str(folder.signals_path), str(folder.events_path)] if durable else []
+    assert synced == expected
+    assert read_signals(folder.signals_path).rows == 1  # complete either way
+    assert [event["kind"] for event in read_events(folder.events_path).events] == ["a"]
