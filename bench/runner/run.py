@@ -63,9 +63,11 @@ _MONITOR_TIMING_WINDOW = 1000
 _MONITOR_LATENCY_WINDOW = 200
 """Latest latencies per lane the live latency percentiles cover."""
 EXIT_FAIL = 1
-WARM_UP_S = 0.25
+WARM_UP_S = 0.15
 """Simulated seconds of the lockstep warm-up before a real-time run (the capacity check
-measures the part after ``WARM_UP_SKIP_S``)."""
+measures the part after ``WARM_UP_SKIP_S``). Its 100 measured cycles give the p99 that 200
+or 400 give to within 10 % (the default scenario at 1 kHz, eight warm-ups, 2026-12-18: CPU
+p99 147-238 us over cycles 50-149, 152-221 over 50-249, 148-238 over 50-449)."""
 
 
 class RunOptions(msgspec.Struct, frozen=True):
@@ -384,7 +386,7 @@ def _warm_up(description: RunDescription, stop: StopRequest) -> tuple[int, Timin
             rig.lanes, with_nosas=False, collective=rig.description.aircraft.has_collective
         )
         folder = RunFolder.create(scenario.name, out=Path(tmp) / "run")
-        recorder = RunRecorder(folder, row.columns)
+        recorder = RunRecorder(folder, row.columns, durable=False)  # thrown away at once
         stack.callback(recorder.close)
         loop = _RunLoop(
             rig,

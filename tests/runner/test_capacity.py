@@ -22,7 +22,7 @@ from bench.fcc.lane_state import LaneHealth
 from bench.paths import configs_dir
 from bench.report import build_report
 from bench.runner import run as run_module
-from bench.runner.capacity import CapacityError
+from bench.runner.capacity import WARM_UP_SKIP_S, CapacityError
 from bench.runner.progress import ProgressLine
 from bench.runner.run import RunOptions, run_scenario
 from bench.runner.verdict import DEFAULT_MAX_LATENESS_PERIODS, DEFAULT_MAX_OVERRUN_FRACTION
@@ -111,7 +111,8 @@ def test_a_scenario_that_fits_runs_and_reports_its_execution_time_and_load(
     summary = json.loads(done.stdout)
     capacity = summary["capacity"]
     assert capacity["fits"] and not capacity["forced"] and capacity["max_load"] == 0.9
-    assert capacity["cycles"] == 40  # the warm-up's 0.3 s at 200 Hz less its first 0.1 s
+    # the warm-up's cycles at 200 Hz but those of its cold start
+    assert capacity["cycles"] == round((run_module.WARM_UP_S - WARM_UP_SKIP_S) * 200)
     timing = summary["timing"]
     assert timing["period_us"] == pytest.approx(5000.0)
     execution, load = timing["execution_us"], timing["load"]
