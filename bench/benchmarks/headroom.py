@@ -13,7 +13,10 @@ the same run:
   Target: at most 40 %.
 * **Time to the first cycle** of ``hilbench run`` (the default real-time job, its warm-up and
   capacity check included) against the time a process takes to import the wire libraries
-  (numpy, python-can, pymavlink, zenoh) alone. Both are the process's age read the same way
+  (numpy, python-can, pymavlink, zenoh) alone, with the parts of them the bench cannot do
+  without: pymavlink's MAVLink 2 dialect (``mavutil`` alone loads only MAVLink 1's, and the
+  bench speaks 2) and numpy's random generators (the sensor noise); ``WIRE_IMPORTS``. The
+  bare packages are timed too, for the row's note. Both are the process's age read the same way
   (``bench.runner.process_age``), at the first cycle and right after the imports: timing the
   importing process from outside would add its exit (about 35 ms with zenoh and numpy
   loaded) to the baseline alone. Target: at most 1.5 x. Both run with Python's bytecode
@@ -53,7 +56,11 @@ LANES = 3
 AHRS_FRAMES = 10
 COMMAND_FRAMES = 3
 FCC_HZ = 200
-WIRE_IMPORTS = "import numpy, can, pymavlink.mavutil, zenoh"
+WIRE_IMPORTS = (
+    "import numpy, numpy.random, can, pymavlink.mavutil, pymavlink.dialects.v20.common, zenoh"
+)
+"""The start-up baseline: the wire libraries as the bench needs them (module docstring)."""
+BARE_WIRE_IMPORTS = "import numpy, can, pymavlink.mavutil, zenoh"
 
 
 def raw_virtual_cpu_per_sim_s(sim_s: float, tag: str) -> float:
@@ -112,11 +119,11 @@ def rig_summary(mode: RunMode, duration_s: float) -> dict[str, object]:
         return run_scenario(load_scenario(DEFAULT_SCENARIO), options).summary
 
 
-def wire_imports_s(env: dict[str, str]) -> float:
-    """Seconds from the start of a fresh process to the end of its wire imports, read by the
+def wire_imports_s(env: dict[str, str], imports: str = WIRE_IMPORTS) -> float:
+    """Seconds from the start of a fresh process to the end of its ``imports``, read by the
     process itself as the run reads its start-up (``process_age_s``)."""
     script = (
-        f"{WIRE_IMPORTS}\n"
+        f"{imports}\n"
         "from bench.runner.process_age import process_age_s\n"
         "print(process_age_s())"
     )
@@ -185,6 +192,7 @@ def measure(profile: BenchProfile) -> list[BenchRow]:
         overruns.append(int(timing["overruns"]))
     starts: list[float] = []
     imports: list[float] = []
+    bare_imports: list[float] = []
     with tempfile.TemporaryDirectory(prefix="hilbench-bench-pyc-") as cache:
         env = bytecode_env(Path(cache))
         first_cycle_s(env)  # fills the bytecode cache; not counted
@@ -195,9 +203,11 @@ def measure(profile: BenchProfile) -> list[BenchRow]:
                     starts.append(first_cycle_s(env))
                 else:
                     imports.append(wire_imports_s(env))
+                    bare_imports.append(wire_imports_s(env, BARE_WIRE_IMPORTS))
     cpu, raw = statistics.median(rig_cpu), statistics.median(raw_cpu)
     load = statistics.median(loads)
     start, wire = statistics.median(starts), statistics.median(imports)
+    bare = statistics.median(bare_imports)
     sends, deliveries = raw_virtual_traffic_per_sim_s()
     return [
         BenchRow(
@@ -232,13 +242,14 @@ def measure(profile: BenchProfile) -> list[BenchRow]:
             "s",
             finite(start),
             finite(wire),
-            "importing numpy, can, pymavlink, zenoh",
+            "importing numpy, can, pymavlink, zenoh as the bench needs them",
             f"<= {STARTUP_TARGET:g} x",
             start <= STARTUP_TARGET * wire,
             f"the default real-time job from process start to its first cycle (warm-up and "
-            f"capacity check included) against a process from its start to the end of its "
-            f"imports, both read by the process itself; bytecode cache on for both, medians of "
-            f"{profile.repeats}, alternating",
+            f"capacity check included) against a process from its start to the end of "
+            f"`{WIRE_IMPORTS}`, both read by the process itself; the bare packages "
+            f"(`{BARE_WIRE_IMPORTS}`) {bare:.3g} s, {start / bare:.2f}x; bytecode cache on, "
+            f"medians of {profile.repeats}, alternating",
         ),
     ]
 
