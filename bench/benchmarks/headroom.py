@@ -123,9 +123,7 @@ def wire_imports_s(env: dict[str, str], imports: str = WIRE_IMPORTS) -> float:
     """Seconds from the start of a fresh process to the end of its ``imports``, read by the
     process itself as the run reads its start-up (``process_age_s``)."""
     script = (
-        f"{imports}\n"
-        "from bench.runner.process_age import process_age_s\n"
-        "print(process_age_s())"
+        f"{imports}\nfrom bench.runner.process_age import process_age_s\nprint(process_age_s())"
     )
     done = subprocess.run(
         [sys.executable, "-c", script],
