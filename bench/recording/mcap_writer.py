@@ -5,8 +5,8 @@
 ``ok <port>`` once the file is open and the Foxglove server (if asked for) listens (port 0
 when there is none), or ``error: <why>``. Then come two kinds of chunk, in the run's order:
 
-* a list of CAN records ``(lane_index, frame)``: the very chunks the run hands to its CAN
-  log writer (``bench.runner.can_log_writer``), passed on unchanged;
+* a list of CAN records (``bench.runner.frame_records``): the very chunks the run hands to
+  its CAN log writer (``bench.runner.can_log_writer``), passed on unchanged;
 * ``("items", [...])``: rows of ``signals.csv`` (``("row", values)``), events
   (``("event", record)``), transients (``("transient", record)``), monitor-tick messages
   (``("tick", topic, t_s, payload)``) and the loop's time origin (``("origin", t_s)``: the
@@ -41,6 +41,7 @@ from bench.recording.mcap_file import McapFile
 from bench.recording.mcap_schemas import ChannelSpec
 from bench.recording.mcap_setup import WriterSetup
 from bench.runner.child_pipe import read_chunk
+from bench.runner.frame_records import RecordItem, frame_fields
 from links.can.idmap import load_id_map
 
 
@@ -113,15 +114,10 @@ class Recording:
         if self.server is not None:
             self.server.log(message)
 
-    def frames(self, records: Sequence[tuple[int, Any]]) -> None:
-        """One chunk of CAN records (see ``bench.runner.can_log_writer``)."""
+    def frames(self, records: Sequence[RecordItem]) -> None:
+        """One chunk of CAN records (``bench.runner.frame_records``)."""
         lanes, decoder, put, clock = self.lanes, self.decoder, self.put, self.clock
-        for lane_index, frame in records:
-            if isinstance(frame, tuple):
-                timestamp, arbitration_id, _extended, is_rx, dlc, data, _channel = frame
-            else:
-                timestamp, arbitration_id = frame.timestamp, frame.arbitration_id
-                is_rx, dlc, data = frame.is_rx, frame.dlc, bytes(frame.data)
+        for lane_index, timestamp, arbitration_id, is_rx, dlc, data, _ in frame_fields(records):
             lane = lanes[lane_index]
             when_us = clock.log_time_us(lane, frame_time_us(timestamp))
             put(decoder.message(lane, when_us, arbitration_id, dlc, data, is_rx))

@@ -8,9 +8,8 @@ every writer (flushed, fsynced, closed) and exits 0; any error is one line on st
 1. It runs in its own session, so a Ctrl-C meant for the run does not cut its logs short,
 and at idle priority, so it never takes a core from the run.
 
-A record is ``(lane_index, frame)``, the frame either a ``can.Message`` or, for the classic
-data frames that are nearly all of the traffic and cost a tenth as much to pickle, the tuple
-``(timestamp, arbitration_id, is_extended_id, is_rx, dlc, data, channel)``.
+A chunk of frames is a list of items, packed classic data frames or ``(lane_index,
+can.Message)`` for the others (``bench.runner.frame_records``).
 """
 
 from __future__ import annotations
@@ -19,32 +18,13 @@ import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import IO, Any
+from typing import IO
 
 import can
 
 from bench.runner.child_pipe import read_chunk
+from bench.runner.frame_records import frame_messages
 from links.can.logs import log_writer
-
-FrameRecord = tuple[float, int, bool, bool, int, bytes, Any]
-"""A classic data frame: timestamp, arbitration id, extended, rx, dlc, data, channel."""
-
-
-def as_message(frame: can.Message | FrameRecord) -> can.Message:
-    """The ``can.Message`` of a record's frame."""
-    if isinstance(frame, can.Message):
-        return frame
-    timestamp, arbitration_id, extended, rx, dlc, data, channel = frame
-    return can.Message(
-        timestamp=timestamp,
-        arbitration_id=arbitration_id,
-        is_extended_id=extended,
-        is_rx=rx,
-        dlc=dlc,
-        data=data,
-        channel=channel,
-        check=False,
-    )
 
 
 def _open_writers(paths: Sequence[Sequence[str]]) -> list[list[can.Listener]]:
@@ -91,8 +71,7 @@ def serve(stdin: IO[bytes], stdout: IO[bytes]) -> None:
     stdout.flush()
     try:
         while (records := read_chunk(stdin)) is not None:
-            for lane_index, frame in records:
-                message = as_message(frame)
+            for lane_index, message in frame_messages(records):
                 for writer in writers[lane_index]:
                     writer.on_message_received(message)
     finally:

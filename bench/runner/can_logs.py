@@ -3,10 +3,10 @@
 The rig hands the frames it sends or receives to :meth:`CanLogProcess.sink`, a batch at a
 time (a sample's ten AHRS frames, a lane's commands), which only keeps them; when a cycle has
 time to spare, the run loop has :meth:`CanLogProcess.write` pack
-the kept frames and hand them to the writer process (``bench.runner.can_log_writer``) over a
-pipe. Packing takes about half a microsecond a frame where formatting a line takes about ten,
-and the writer works on the other core. The files are the same as if each frame had been
-written at once by the same writers.
+the kept frames (``bench.runner.frame_records``) and hand them to the writer process
+(``bench.runner.can_log_writer``) over a pipe. Packing takes a fraction of a microsecond a
+frame where formatting a line takes about ten, and the writer works on the other core. The
+files are the same as if each frame had been written at once by the same writers.
 """
 
 from __future__ import annotations
@@ -23,7 +23,6 @@ from typing import IO
 import can
 
 from bench.recording.errors import RecordingError
-from bench.runner.can_log_writer import FrameRecord
 from bench.runner.child_pipe import (
     HelperStoppedError,
     encode_chunk,
@@ -32,32 +31,18 @@ from bench.runner.child_pipe import (
     wait_for_helper,
     write_to_helper,
 )
+from bench.runner.frame_records import RecordItem, pack_frames
 
 PIPE_BYTES = 1 << 20
 """The pipe's buffer is raised to this where the kernel allows (seconds of frames)."""
 CHUNK_FRAMES = 32
-"""Frames are pickled and handed to the pipe this many at a time (and the rest at the end):
-about 20 us each time, small enough for the slack of a 1 ms cycle (256 at a time took long
-enough to make cycles overrun)."""
+"""Frames are handed to the pipe this many at a time (and the rest at the end), a small
+enough piece of work for the slack of a 1 ms cycle (256 pickled at a time took long enough
+to make cycles overrun)."""
 BLOCK_AT_BYTES = 8 << 20
 """If the writer falls this far behind, the run waits for it rather than hold more."""
 READY_TIMEOUT_S = 60.0
 CLOSE_TIMEOUT_S = 120.0
-
-
-def _record(frame: can.Message) -> can.Message | FrameRecord:
-    """The cheap tuple of a classic data frame, else the frame itself (see the writer)."""
-    if frame.is_error_frame or frame.is_remote_frame or frame.is_fd:
-        return frame
-    return (
-        frame.timestamp,
-        frame.arbitration_id,
-        frame.is_extended_id,
-        frame.is_rx,
-        frame.dlc,
-        bytes(frame.data),
-        frame.channel,
-    )
 
 
 class CanLogProcess:
@@ -81,7 +66,8 @@ class CanLogProcess:
         self._lane_index = {lane: index for index, lane in enumerate(self._paths)}
         self._pending: deque[tuple[int, Sequence[can.Message]]] = deque()
         self._backlog = 0
-        self._packed: list[tuple[int, can.Message | FrameRecord]] = []
+        self._packed: list[RecordItem] = []
+        self._packed_frames = 0
         self._out = bytearray()
         self._closed = False
         self._ready = False
@@ -141,9 +127,10 @@ class CanLogProcess:
         done = 0
         while pending and (limit is None or done < limit) and (keep_going is None or keep_going()):
             lane, frames = pending.popleft()
-            packed.extend((lane, _record(frame)) for frame in frames)
+            pack_frames(packed, lane, frames)
             done += len(frames)
-            if len(packed) >= CHUNK_FRAMES:
+            self._packed_frames += len(frames)
+            if self._packed_frames >= CHUNK_FRAMES:
                 self._hand_over(block=False)
         self._backlog -= done
         return done
@@ -177,6 +164,7 @@ class CanLogProcess:
             chunk = encode_chunk(self._packed)
             self._out += chunk
             self._packed.clear()
+            self._packed_frames = 0
             if self._tee is not None:
                 self._tee(chunk)
         self._send(block=block or len(self._out) >= BLOCK_AT_BYTES)

@@ -1,0 +1,68 @@
+"""The chunks of CAN frames the run hands its log writer and recording: every frame comes out
+as it went in, in order, whether it was packed or passed as it is."""
+
+from __future__ import annotations
+
+import can
+import pytest
+
+from bench.runner.frame_records import (
+    PACKED_FRAME,
+    RecordItem,
+    frame_fields,
+    frame_messages,
+    pack_frames,
+)
+
+FRAMES = [
+    can.Message(timestamp=0.001, arbitration_id=0x12C, data=bytes(range(8)), is_extended_id=False),
+    can.Message(timestamp=0.002, arbitration_id=0x12D, data=b"\x01\x02", is_extended_id=False),
+    can.Message(timestamp=0.003, arbitration_id=0x1ABCDE, data=bytes(8), is_rx=False),
+    can.Message(timestamp=0.004, arbitration_id=0x12C, dlc=8, data=b"\x01", check=False),
+    can.Message(timestamp=0.005, is_error_frame=True),
+    can.Message(timestamp=0.006, arbitration_id=0x7FF, is_remote_frame=True, dlc=4),
+    can.Message(timestamp=0.007, arbitration_id=0x100, data=bytes(12), is_fd=True),
+    can.Message(timestamp=0.008, arbitration_id=0x12C, data=bytes(8), channel="laneB"),
+    can.Message(timestamp=1e9 + 0.1, arbitration_id=0x12E, data=b"\xff" * 8),
+]
+PACKABLE = {0, 1, 2, 8}
+"""Classic data frames whose DLC is their data's length and that carry no channel."""
+
+
+def _chunk() -> list[RecordItem]:
+    items: list[RecordItem] = []
+    pack_frames(items, 2, FRAMES[:4])
+    pack_frames(items, 0, FRAMES[4:])
+    return items
+
+
+def test_classic_data_frames_are_packed_and_the_others_kept_in_order() -> None:
+    items = _chunk()
+    packed = sum(len(item) // PACKED_FRAME.size for item in items if isinstance(item, bytes))
+    assert packed == len(PACKABLE)
+    kept = [item[1] for item in items if isinstance(item, tuple)]
+    assert kept == [FRAMES[i] for i in range(len(FRAMES)) if i not in PACKABLE]
+
+
+@pytest.mark.parametrize("index", range(len(FRAMES)))
+def test_every_frame_comes_back_as_it_was(index: int) -> None:
+    lane, message = list(frame_messages(_chunk()))[index]
+    frame = FRAMES[index]
+    assert lane == (2 if index < 4 else 0)
+    assert message.equals(frame, timestamp_delta=None)  # bit for bit, time stamp too
+    assert message.timestamp == frame.timestamp
+    assert message.is_rx == frame.is_rx and message.channel == frame.channel
+
+
+def test_the_fields_match_the_messages() -> None:
+    for (lane, message), fields in zip(
+        frame_messages(_chunk()), frame_fields(_chunk()), strict=True
+    ):
+        assert fields[:6] == (
+            lane,
+            message.timestamp,
+            message.arbitration_id,
+            message.is_rx,
+            message.dlc,
+            bytes(message.data),
+        )
