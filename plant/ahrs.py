@@ -25,6 +25,7 @@ from plant.kinematics import (
     integrate_quaternion,
     quaternion_from_euler,
 )
+from plant.normal_draws import NormalDraws
 from plant.rotor_vibration import RotorVibration
 from plant.state import AhrsSample, AircraftState
 
@@ -102,7 +103,7 @@ class AhrsLane:
     def __init__(self, lane: str, config: AhrsLaneConfig, seed: int) -> None:
         self.lane = lane
         self.config = config
-        self._rng = np.random.default_rng(seed)
+        self._normals = NormalDraws(np.random.default_rng(seed))
         self._faults: list[SensorFault] = []
         self._history: deque[_Measurement] = deque()
         self._quaternion: tuple[float, float, float, float] | None = None
@@ -134,7 +135,7 @@ class AhrsLane:
         vib = 0.0
         if cfg.vibration_hz > 0.0:
             vib = math.sin(2.0 * math.pi * cfg.vibration_hz * t)
-        noise: list[float] = self._rng.standard_normal(10).tolist()
+        noise = self._normals.take(10)
         # written out signal by signal (the same sums in the same order as a loop over the
         # names would make): this runs for every lane at every AHRS sample
         rate_bias, rate_noise = cfg.rate_bias_rad_s, cfg.rate_noise_rad_s
@@ -197,7 +198,7 @@ class AhrsLane:
                 elif fault.kind == "drift":
                     values[name] += fault.magnitude * (t - fault.start_s)
                 elif fault.kind == "noise":
-                    values[name] += fault.magnitude * float(self._rng.standard_normal())
+                    values[name] += fault.magnitude * self._normals.take(1)[0]
         self._last_reported = values
         quaternion = measured.quaternion
         if any(f.applies_to(a) for f in active for a in ("phi", "theta", "psi")):
