@@ -52,6 +52,9 @@ from bench.scenario.model import RunMode
 CPU_TARGET = 0.5
 LOAD_TARGET = 0.40
 STARTUP_TARGET = 1.5
+STARTUP_PAIRS_PER_REPEAT = 3
+"""Start-up pairs are cheap (about a second) and their spread wide (0.42-0.60 s for the
+same code within a minute): three per repeat steady the medians."""
 LANES = 3
 AHRS_FRAMES = 10
 COMMAND_FRAMES = 3
@@ -195,7 +198,7 @@ def measure(profile: BenchProfile) -> list[BenchRow]:
         env = bytecode_env(Path(cache))
         first_cycle_s(env)  # fills the bytecode cache; not counted
         wire_imports_s(env)
-        for repeat in range(profile.repeats):
+        for repeat in range(STARTUP_PAIRS_PER_REPEAT * profile.repeats):
             for bench_first in (repeat % 2 == 0, repeat % 2 == 1):
                 if bench_first:
                     starts.append(first_cycle_s(env))
@@ -247,7 +250,7 @@ def measure(profile: BenchProfile) -> list[BenchRow]:
             f"capacity check included) against a process from its start to the end of "
             f"`{WIRE_IMPORTS}`, both read by the process itself; the bare packages "
             f"(`{BARE_WIRE_IMPORTS}`) {bare:.3g} s, {start / bare:.2f}x; bytecode cache on, "
-            f"medians of {profile.repeats}, alternating",
+            f"medians of {len(starts)}, alternating",
         ),
     ]
 
