@@ -12,14 +12,9 @@ from typing import Any
 
 from bench.fcc.lane import LaneOutput
 from bench.recording.mcap_process import RecordingProcess
-from bench.runner.loop_timing import LoopTimer
 from bench.runner.rig import BenchRig
+from bench.runner.tick_figures import TickFigures
 from plant.state import Surfaces
-
-TIMING_WINDOW = 1000
-"""Cycles the ``/timing`` percentiles cover (as the live zenoh ``timing``)."""
-LATENCY_WINDOW = 200
-"""Latest latencies per lane the ``/latency/<link>`` percentiles cover."""
 
 
 def _degrees(surfaces: Surfaces) -> dict[str, float]:
@@ -56,30 +51,13 @@ def fcc_payload(output: LaneOutput | None) -> dict[str, Any]:
     }
 
 
-def record_tick(recording: RecordingProcess, rig: BenchRig, timer: LoopTimer) -> None:
-    """Hand one monitor tick's messages to the recording process."""
+def record_tick(recording: RecordingProcess, rig: BenchRig, figures: TickFigures) -> None:
+    """Hand one monitor tick's messages to the recording process (the percentiles from
+    ``figures``, shared with the zenoh monitor's messages of the same tick)."""
     t_s = rig.state.t_s
-    stats = timer.stats(last=TIMING_WINDOW)
-    timing = stats.to_dict()
-    timing["overruns"] = timer.overruns
-    recording.tick("/timing", t_s, timing)
-    tracker = rig.latency
+    recording.tick("/timing", t_s, figures.timing())
     for lane in rig.lanes:
-        latency = tracker.stats(lane, last=LATENCY_WINDOW)
-        applied = tracker.stats(lane, last=LATENCY_WINDOW, applied=True)
-        recording.tick(
-            f"/latency/can_{lane}",
-            t_s,
-            {
-                "p50_us": latency.p50_s * 1e6,
-                "p99_us": latency.p99_s * 1e6,
-                "max_us": latency.max_s * 1e6,
-                "n": latency.n,
-                "applied_p50_us": applied.p50_s * 1e6,
-                "applied_p99_us": applied.p99_s * 1e6,
-                "applied_n": applied.n,
-            },
-        )
+        recording.tick(f"/latency/can_{lane}", t_s, figures.latency(lane))
     health = rig.manager.lanes.health
     recording.tick(
         "/lanes",

@@ -51,6 +51,7 @@ from bench.runner.run_queue import RunQueueReading
 from bench.runner.shadow_process import ShadowProcess
 from bench.runner.signals import RowSnapshot, SignalRow
 from bench.runner.stop_signals import StopRequest, TerminatedError, stop_on_signals
+from bench.runner.tick_figures import TIMING_WINDOW, TickFigures
 from bench.runner.vehicle import VehicleLink
 from bench.runner.verdict import judge
 from bench.scenario.model import LaneHosting, OverloadAction, RunMode, Scenario
@@ -58,10 +59,6 @@ from links.zenoh.denial_log import DenialLog, access_control_enabled
 from links.zenoh.monitor import MonitorPublisher
 
 EXIT_PASS = 0
-_MONITOR_TIMING_WINDOW = 1000
-"""Cycles the live timing percentiles cover (the summary covers the whole run)."""
-_MONITOR_LATENCY_WINDOW = 200
-"""Latest latencies per lane the live latency percentiles cover."""
 EXIT_FAIL = 1
 WARM_UP_S = 0.15
 """Simulated seconds of the lockstep warm-up before a real-time run (the capacity check
@@ -521,10 +518,14 @@ class _RunLoop:
                     self.vehicle.poll(now)
                 if k % self.telemetry_every == self.telemetry_cycle:
                     self._side_tasks.extend(self.vehicle.due_sends(now))
-            if self.monitor is not None and step % self.monitor_every == 0:
-                self._queue_monitor(self.monitor)
-            if self.recording is not None and step % self.monitor_every == 0:
-                self._side_tasks.append(partial(record_tick, self.recording, rig, timer))
+            if step % self.monitor_every == 0 and (
+                self.monitor is not None or self.recording is not None
+            ):
+                figures = TickFigures(timer, rig.latency)  # for the monitor and the recording
+                if self.monitor is not None:
+                    self._queue_monitor(self.monitor, figures)
+                if self.recording is not None:
+                    self._side_tasks.append(partial(record_tick, self.recording, rig, figures))
             timer.work_done()
             if self.progress is not None:
                 self.progress.update(result.t_s, rig, self._recent_load)
@@ -534,7 +535,7 @@ class _RunLoop:
 
     def _recent_load(self) -> float:
         """p99 load of the recent cycles (the progress line's figure)."""
-        return self.timer.stats(last=_MONITOR_TIMING_WINDOW).load_p99
+        return self.timer.stats(last=TIMING_WINDOW).load_p99
 
     def _use_slack(self, step: int) -> None:
         """Work that may wait, done until shortly before the next deadline (in lockstep the
@@ -658,7 +659,7 @@ class _RunLoop:
         if self.monitor is not None:
             self.monitor.transient(record)
 
-    def _queue_monitor(self, monitor: MonitorPublisher) -> None:
+    def _queue_monitor(self, monitor: MonitorPublisher, figures: TickFigures) -> None:
         """Queue this monitor tick's messages, to be sent in the cycles' slack.
 
         A tick's dozen JSON messages and percentiles cost about a millisecond together, more
@@ -666,36 +667,20 @@ class _RunLoop:
         sent, within a few cycles of the tick.
         """
         tasks = self._side_tasks
-        tasks.append(partial(self._send_timing, monitor))
-        tasks.extend(partial(self._send_latency, lane, monitor) for lane in self.rig.lanes)
+        tasks.append(partial(self._send_timing, monitor, figures))
+        tasks.extend(partial(self._send_latency, lane, monitor, figures) for lane in self.rig.lanes)
         tasks.append(partial(self._send_votes, monitor))
         tasks.append(partial(self._send_lanes, monitor))
         tasks.append(partial(self._send_state, monitor))
 
-    def _send_timing(self, monitor: MonitorPublisher) -> None:
-        stats = self.timer.stats(last=_MONITOR_TIMING_WINDOW)
-        monitor.timing(
-            {**stats.to_dict(), "overruns": self.timer.overruns, "t_s": self.rig.state.t_s}
-        )
+    def _send_timing(self, monitor: MonitorPublisher, figures: TickFigures) -> None:
+        monitor.timing({**figures.timing(), "t_s": self.rig.state.t_s})
 
-    def _send_latency(self, lane: str, monitor: MonitorPublisher) -> None:
+    @staticmethod
+    def _send_latency(lane: str, monitor: MonitorPublisher, figures: TickFigures) -> None:
         """The lane's recent latencies to the command received (``p50_us`` ...) and to the
         command applied by the manager (``applied_p50_us`` ...)."""
-        tracker = self.rig.latency
-        latency = tracker.stats(lane, last=_MONITOR_LATENCY_WINDOW)
-        applied = tracker.stats(lane, last=_MONITOR_LATENCY_WINDOW, applied=True)
-        monitor.latency(
-            f"can_{lane}",
-            {
-                "p50_us": latency.p50_s * 1e6,
-                "p99_us": latency.p99_s * 1e6,
-                "max_us": latency.max_s * 1e6,
-                "n": latency.n,
-                "applied_p50_us": applied.p50_s * 1e6,
-                "applied_p99_us": applied.p99_s * 1e6,
-                "applied_n": applied.n,
-            },
-        )
+        monitor.latency(f"can_{lane}", figures.latency(lane))
 
     def _send_votes(self, monitor: MonitorPublisher) -> None:
         rig = self.rig
