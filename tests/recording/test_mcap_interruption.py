@@ -136,6 +136,10 @@ def test_a_run_killed_outright_still_leaves_a_complete_readable_mcap(tmp_path: P
             time.sleep(0.1)
     assert content is not None, "run.mcap was never completed"
     assert len(content.messages["/truth"]) >= 100
-    frames = len(list(can.LogReader(out / "can-A.log")))
-    assert 0 < len(content.messages["/can/A"]) <= frames
+    # both were handed the same frames in the same order; the kill cut each where it was
+    # (the CAN log writer, at idle priority, may be the one behind on a slow host)
+    logged = [(f.arbitration_id, bytes(f.data)) for f in can.LogReader(out / "can-A.log")]
+    recorded = [(m[3]["id"], bytes.fromhex(m[3]["data"])) for m in content.messages["/can/A"]]
+    shorter = min(len(logged), len(recorded))
+    assert shorter > 0 and logged[:shorter] == recorded[:shorter]
     assert content.message_count == sum(len(messages) for messages in content.messages.values())
