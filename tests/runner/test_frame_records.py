@@ -54,15 +54,17 @@ def test_every_frame_comes_back_as_it_was(index: int) -> None:
     assert message.is_rx == frame.is_rx and message.channel == frame.channel
 
 
-def test_the_fields_match_the_messages() -> None:
-    for (lane, message), fields in zip(
-        frame_messages(_chunk()), frame_fields(_chunk()), strict=True
+def test_the_fields_are_those_of_the_frames_sent() -> None:
+    fields = list(frame_fields(_chunk()))
+    assert [f[0] for f in fields] == [2] * 4 + [0] * (len(FRAMES) - 4)
+    for index, (frame, (_, when, can_id, is_rx, dlc, data, message)) in enumerate(
+        zip(FRAMES, fields, strict=True)
     ):
-        assert fields[:6] == (
-            lane,
-            message.timestamp,
-            message.arbitration_id,
-            message.is_rx,
-            message.dlc,
-            bytes(message.data),
+        assert (when, can_id, is_rx, dlc) == (
+            frame.timestamp,
+            frame.arbitration_id,
+            frame.is_rx,
+            frame.dlc,
         )
+        assert data == bytes(frame.data)
+        assert (message is None) == (index in PACKABLE)
