@@ -133,7 +133,6 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
     )
     mode, seed, hosting = description.mode, description.seed, description.hosting
     duration_s = options.duration_s or scenario.duration_s
-    clock: Clock = SimClock() if mode is RunMode.LOCKSTEP else WallClock()
     max_load = scenario.timing.max_load if options.max_load is None else options.max_load
     folder = RunFolder.create(
         scenario.name, base_dir=options.base_dir, out=options.out, overwrite=options.overwrite
@@ -152,6 +151,14 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
         helpers_side = split.helpers_side if split is not None else nullcontext
         if split is not None:
             stack.enter_context(split.loop_side())
+        busy_wait = loop_spins(description, split)
+        clock: Clock = (
+            SimClock()
+            if mode is RunMode.LOCKSTEP
+            else WallClock(spin_s=math.inf)
+            if busy_wait
+            else WallClock()
+        )
         denial_log = None  # the hub's access-control refusals, counted from zenoh's log
         if access_control_enabled(scenario.zenoh.security):
             denial_log = stack.enter_context(DenialLog(folder.path / "zenoh.log"))
@@ -274,6 +281,8 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
                 summary["timing"]["run_queue"] = queue_end.since(queue_start)
             if split is not None:
                 summary["timing"]["cpus"] = {"loop": split.loop, "others": sorted(split.others)}
+            if mode is RunMode.REALTIME:
+                summary["timing"]["busy_wait"] = busy_wait
             summary["startup_s"] = startup_s
             if shadow is not None and shadow.failure is not None:
                 summary["comparison_error"] = shadow.failure
@@ -344,6 +353,21 @@ def _transient_reference(
         return replay_without_faults(description, duration_s, stop), False
     except (KeyboardInterrupt, TerminatedError):
         return None, True
+
+
+def loop_spins(description: RunDescription, split: CpuSplit | None) -> bool:
+    """Whether the real-time loop spins between its cycles (``[timing] busy_wait``): only on
+    a CPU of its own, and only when no bus interface's threads need the interpreter's lock,
+    which a spinning loop gives up only every switch interval (5 ms; a zenoh CAN frame's
+    callback would wait that long). Measured on the default scenario (2 cores, 2026-12-18,
+    two rounds of 8 s): cycle CPU execution p50 139-177 us and p99 250-290 us spinning,
+    170-201 and 293-369 sleeping; lateness p99 0.6 us against 1.3-1.6."""
+    return (
+        split is not None
+        and description.scenario.timing.busy_wait
+        and description.mode is RunMode.REALTIME
+        and not description.opens_threads
+    )
 
 
 def _shadow(description: RunDescription, duration_s: float) -> ShadowProcess | None:

@@ -368,6 +368,7 @@ def _timing(table: TomlTable) -> TimingSettings:
         max_behind_s=table.number("max_behind_s", defaults.max_behind_s, positive=True),
         pin_loop=table.boolean("pin_loop", defaults.pin_loop),
         loop_cpu=table.optional_integer("loop_cpu", minimum=0),
+        busy_wait=table.boolean("busy_wait", defaults.busy_wait),
     )
     table.finish()
     return settings

@@ -154,7 +154,7 @@ def test_lockstep_runs_get_no_default_timing_criterion_and_no_capacity_check(
 
 def _slow_host(monkeypatch: pytest.MonkeyPatch) -> None:
     """The run's wall clock runs 50 times fast: a host 50 times slower than this one."""
-    monkeypatch.setattr(run_module, "WallClock", lambda: ScaledClock(50.0))
+    monkeypatch.setattr(run_module, "WallClock", lambda **spin: ScaledClock(50.0, **spin))
 
 
 def _light_options(

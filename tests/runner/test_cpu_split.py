@@ -18,7 +18,7 @@ from msgspec.structs import replace
 from bench.errors import ScenarioError
 from bench.run_description import describe
 from bench.runner.cpu_split import CpuSplit, allowed_cpus
-from bench.runner.run import RunOptions, run_scenario
+from bench.runner.run import RunOptions, loop_spins, run_scenario
 from bench.scenario.loader import load_scenario
 from bench.scenario.model import OverloadAction, RunMode
 
@@ -101,9 +101,13 @@ def test_a_real_time_run_says_where_its_loop_ran(tmp_path: Path) -> None:
     summary = _in_a_thread(lambda: run_scenario(scenario, options).summary)
     assert CPUS is not None
     assert summary["timing"]["cpus"] == {"loop": min(CPUS), "others": sorted(CPUS - {min(CPUS)})}
+    # on a CPU of its own the loop spins between cycles: its process's CPU time is its wall time
+    assert summary["timing"]["busy_wait"] is True
+    assert summary["cpu_time_s"] >= 0.9 * summary["wall_time_s"]
     unpinned = replace(scenario, timing=replace(scenario.timing, pin_loop=False))
     options = replace(options, out=tmp_path / "unpinned")
-    assert "cpus" not in _in_a_thread(lambda: run_scenario(unpinned, options).summary)["timing"]
+    timing = _in_a_thread(lambda: run_scenario(unpinned, options).summary)["timing"]
+    assert "cpus" not in timing and timing["busy_wait"] is False
 
 
 def test_a_loop_cpu_the_process_may_not_use_is_refused_naming_the_key() -> None:
@@ -126,7 +130,14 @@ def test_the_description_says_which_buses_may_start_threads() -> None:
         ("socketcand", True),  # a plugin the bench does not know: assumed to start some
     ):
         scenario = replace(base, can=replace(base.can, interface=interface))
-        assert describe(scenario).opens_threads is starts_threads, interface
+        description = describe(scenario, mode=RunMode.REALTIME)
+        assert description.opens_threads is starts_threads, interface
+        # a loop that spins holds the interpreter's lock: not beside threads that need it
+        split = CpuSplit(loop=min(CPUS or {0}), others=frozenset({1}))
+        assert loop_spins(description, split) is not starts_threads, interface
+        assert not loop_spins(description, None)  # no CPU of its own: it sleeps
+        quiet = replace(scenario, timing=replace(scenario.timing, busy_wait=False))
+        assert not loop_spins(describe(quiet, mode=RunMode.REALTIME), split)
     assert (
         not describe(replace(base, can=replace(base.can, interface="zenoh")))
         .in_process()

@@ -29,11 +29,11 @@ def test_the_table_and_the_criteria_are_read(tmp_path: Path) -> None:
         _write(
             tmp_path,
             '[timing]\nmax_load = 0.5\non_overload = "continue"\nmax_behind_s = 2\n'
-            "pin_loop = false\nloop_cpu = 1\n"
+            "pin_loop = false\nloop_cpu = 1\nbusy_wait = false\n"
             "[criteria]\nmax_overrun_fraction = 0.02\nmax_lateness_periods = 4\n",
         )
     )
-    assert scenario.timing == TimingSettings(0.5, OverloadAction.CONTINUE, 2.0, False, 1)
+    assert scenario.timing == TimingSettings(0.5, OverloadAction.CONTINUE, 2.0, False, 1, False)
     assert scenario.criteria.max_overrun_fraction == 0.02
     assert scenario.criteria.max_lateness_periods == 4.0
 
@@ -47,6 +47,7 @@ def test_the_table_and_the_criteria_are_read(tmp_path: Path) -> None:
         ("[timing]\nmax_behind_s = -1\n", "timing.max_behind_s"),
         ("[timing]\nmax_lode = 0.5\n", "timing"),
         ('[timing]\npin_loop = "yes"\n', "timing.pin_loop"),
+        ("[timing]\nbusy_wait = 1\n", "timing.busy_wait"),
         ("[timing]\nloop_cpu = -1\n", "timing.loop_cpu"),
         ("[timing]\nloop_cpu = 0.5\n", "timing.loop_cpu"),
         ("[criteria]\nmax_overrun_fraction = 2\n", "criteria.max_overrun_fraction"),
