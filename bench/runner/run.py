@@ -356,12 +356,15 @@ def _transient_reference(
 
 
 def loop_spins(description: RunDescription, split: CpuSplit | None) -> bool:
-    """Whether the real-time loop spins between its cycles (``[timing] busy_wait``): only on
-    a CPU of its own, and only when no bus interface's threads need the interpreter's lock,
-    which a spinning loop gives up only every switch interval (5 ms; a zenoh CAN frame's
-    callback would wait that long). Measured on the default scenario (2 cores, 2026-12-18,
-    two rounds of 8 s): cycle CPU execution p50 139-177 us and p99 250-290 us spinning,
-    170-201 and 293-369 sleeping; lateness p99 0.6 us against 1.3-1.6."""
+    """Whether the real-time loop spins between its cycles (``[timing] busy_wait``, off by
+    default): only on a CPU of its own, and only when no bus interface's threads need the
+    interpreter's lock, which a spinning loop gives up only every switch interval (5 ms; a
+    zenoh CAN frame's callback would wait that long). Measured on the default scenario
+    (2 cores, 2026-12-18, two rounds of 8 s): cycle CPU execution p50 139-177 us and p99
+    250-290 us spinning, 170-201 and 293-369 sleeping. Beside two CPU-bound processes the
+    spinning loop overran 10 314 and 10 427 times in 20 000 cycles, the sleeping one 5 395
+    and 6 436 (the scheduler shares a CPU fairly with a loop that never sleeps); beside one,
+    857 and 921 against 1 023 and 1 079."""
     return (
         split is not None
         and description.scenario.timing.busy_wait

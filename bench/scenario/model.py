@@ -135,10 +135,12 @@ class TimingSettings(msgspec.Struct, frozen=True):
     the run has fallen behind beyond recovery; ``on_overload`` says whether it then stops
     (verdict ``fail``) or carries on (and is judged as usual). ``pin_loop``: in real time the
     loop's thread has a CPU of its own (``loop_cpu``, by default the lowest it may use) and
-    the run's helper processes the others (``bench.runner.cpu_split``). ``busy_wait``: a loop
-    on a CPU of its own spins between its cycles instead of sleeping, unless a bus interface
-    has threads of its own that need the interpreter's lock (``RunDescription.opens_threads``):
-    a CPU that sleeps between cycles comes back cold, and the same cycle costs more.
+    the run's helper processes the others (``bench.runner.cpu_split``). ``busy_wait`` (off by
+    default): a loop on a CPU of its own spins between its cycles instead of sleeping, unless a
+    bus interface has threads of its own that need the interpreter's lock
+    (``RunDescription.opens_threads``): a CPU that sleeps between cycles comes back cold, and
+    the same cycle costs more; but a spinning loop at normal priority shares its CPU with any
+    busy process the scheduler puts there, where a sleeping one is woken ahead of it.
     """
 
     max_load: float = 0.7
@@ -146,7 +148,7 @@ class TimingSettings(msgspec.Struct, frozen=True):
     max_behind_s: float = 0.5
     pin_loop: bool = True
     loop_cpu: int | None = None
-    busy_wait: bool = True
+    busy_wait: bool = False
 
 
 class Criteria(msgspec.Struct, frozen=True):

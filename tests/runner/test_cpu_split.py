@@ -101,10 +101,14 @@ def test_a_real_time_run_says_where_its_loop_ran(tmp_path: Path) -> None:
     summary = _in_a_thread(lambda: run_scenario(scenario, options).summary)
     assert CPUS is not None
     assert summary["timing"]["cpus"] == {"loop": min(CPUS), "others": sorted(CPUS - {min(CPUS)})}
-    # on a CPU of its own the loop spins between cycles: its process's CPU time is its wall time
+    assert summary["timing"]["busy_wait"] is False  # it sleeps between cycles unless asked
+    # asked to, on a CPU of its own it spins between cycles: its CPU time is its wall time
+    spinning = replace(scenario, timing=replace(scenario.timing, busy_wait=True))
+    options = replace(options, out=tmp_path / "spinning")
+    summary = _in_a_thread(lambda: run_scenario(spinning, options).summary)
     assert summary["timing"]["busy_wait"] is True
     assert summary["cpu_time_s"] >= 0.9 * summary["wall_time_s"]
-    unpinned = replace(scenario, timing=replace(scenario.timing, pin_loop=False))
+    unpinned = replace(spinning, timing=replace(spinning.timing, pin_loop=False))
     options = replace(options, out=tmp_path / "unpinned")
     timing = _in_a_thread(lambda: run_scenario(unpinned, options).summary)["timing"]
     assert "cpus" not in timing and timing["busy_wait"] is False
@@ -130,6 +134,7 @@ def test_the_description_says_which_buses_may_start_threads() -> None:
         ("socketcand", True),  # a plugin the bench does not know: assumed to start some
     ):
         scenario = replace(base, can=replace(base.can, interface=interface))
+        scenario = replace(scenario, timing=replace(scenario.timing, busy_wait=True))
         description = describe(scenario, mode=RunMode.REALTIME)
         assert description.opens_threads is starts_threads, interface
         # a loop that spins holds the interpreter's lock: not beside threads that need it

@@ -29,11 +29,11 @@ def test_the_table_and_the_criteria_are_read(tmp_path: Path) -> None:
         _write(
             tmp_path,
             '[timing]\nmax_load = 0.5\non_overload = "continue"\nmax_behind_s = 2\n'
-            "pin_loop = false\nloop_cpu = 1\nbusy_wait = false\n"
+            "pin_loop = false\nloop_cpu = 1\nbusy_wait = true\n"
             "[criteria]\nmax_overrun_fraction = 0.02\nmax_lateness_periods = 4\n",
         )
     )
-    assert scenario.timing == TimingSettings(0.5, OverloadAction.CONTINUE, 2.0, False, 1, False)
+    assert scenario.timing == TimingSettings(0.5, OverloadAction.CONTINUE, 2.0, False, 1, True)
     assert scenario.criteria.max_overrun_fraction == 0.02
     assert scenario.criteria.max_lateness_periods == 4.0
 
