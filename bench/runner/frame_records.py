@@ -2,11 +2,12 @@
 
 The run hands its frames over in chunks (``bench.runner.can_logs``), each a list of items:
 
-* ``bytes``: consecutive classic data frames packed with :data:`PACKED_FRAME` (lane index,
-  time stamp, arbitration id, flags: 1 extended, 2 received; DLC; data zero-padded to 8
-  bytes), 23 bytes a frame; nearly all of the traffic;
+* ``(channel, bytes)``: consecutive classic data frames of one ``channel`` (``None`` for the
+  bench's own frames, the bus's name for those a ``zenoh`` bus received) packed with
+  :data:`PACKED_FRAME` (lane index, time stamp, arbitration id, flags: 1 extended,
+  2 received; DLC; data zero-padded to 8 bytes), 23 bytes a frame; nearly all of the traffic;
 * ``(lane_index, can.Message)``: any other frame (error, remote or FD frames, a DLC that is
-  not the data's length, a frame with a channel of its own), as it is.
+  not the data's length), as it is.
 
 Packing a frame takes about a third of the time that pickling the tuple of its fields did
 (the loop's slack pays for it), and the order of the frames is kept across both kinds.
@@ -16,7 +17,7 @@ from __future__ import annotations
 
 import struct
 from collections.abc import Iterable, Iterator, Sequence
-from typing import Final
+from typing import Any, Final
 
 import can
 
@@ -25,33 +26,36 @@ PACKED_FRAME: Final = struct.Struct("<BdIBB8s")
 _EXTENDED: Final = 1
 _RECEIVED: Final = 2
 
-RecordItem = bytes | tuple[int, can.Message]
-"""One item of a chunk (module docstring)."""
+RecordItem = tuple[Any, bytes] | tuple[int, can.Message]
+"""One item of a chunk (module docstring): a channel and packed frames, or one frame."""
 
 
 def pack_frames(items: list[RecordItem], lane: int, frames: Sequence[can.Message]) -> None:
     """Append ``frames`` of the bus with index ``lane`` to the chunk ``items``, in order."""
     pack = PACKED_FRAME.pack
     run = bytearray()
+    run_channel: Any = None
     for frame in frames:
         data = frame.data
         dlc = frame.dlc
-        if (
-            dlc == len(data)
-            and frame.channel is None
-            and not (frame.is_error_frame or frame.is_remote_frame or frame.is_fd)
-        ):
+        if dlc == len(data) and not (frame.is_error_frame or frame.is_remote_frame or frame.is_fd):
+            channel = frame.channel
+            if channel != run_channel:
+                if run:
+                    items.append((run_channel, bytes(run)))
+                    run.clear()
+                run_channel = channel
             flags = _EXTENDED if frame.is_extended_id else 0
             if frame.is_rx:
                 flags |= _RECEIVED
             run += pack(lane, frame.timestamp, frame.arbitration_id, flags, dlc, data)
             continue
         if run:
-            items.append(bytes(run))
+            items.append((run_channel, bytes(run)))
             run.clear()
         items.append((lane, frame))
     if run:
-        items.append(bytes(run))
+        items.append((run_channel, bytes(run)))
 
 
 def frame_fields(
@@ -59,36 +63,32 @@ def frame_fields(
 ) -> Iterator[tuple[int, float, int, bool, int, bytes, can.Message | None]]:
     """Each frame of a chunk as ``(lane_index, timestamp, arbitration_id, is_rx, dlc, data,
     message)``; ``message`` is the frame itself for the frames that were not packed."""
-    for item in items:
-        if isinstance(item, bytes):
-            for lane, timestamp, arbitration_id, flags, dlc, data in PACKED_FRAME.iter_unpack(item):
-                yield (
-                    lane,
-                    timestamp,
-                    arbitration_id,
-                    bool(flags & _RECEIVED),
-                    dlc,
-                    data[:dlc],
-                    None,
-                )
+    for first, second in items:
+        if isinstance(second, bytes):
+            for lane, timestamp, arbitration_id, flags, dlc, data in PACKED_FRAME.iter_unpack(
+                second
+            ):
+                is_rx = bool(flags & _RECEIVED)
+                yield lane, timestamp, arbitration_id, is_rx, dlc, data[:dlc], None
         else:
-            lane, message = item
             yield (
-                lane,
-                message.timestamp,
-                message.arbitration_id,
-                message.is_rx,
-                message.dlc,
-                bytes(message.data),
-                message,
+                first,
+                second.timestamp,
+                second.arbitration_id,
+                second.is_rx,
+                second.dlc,
+                bytes(second.data),
+                second,
             )
 
 
 def frame_messages(items: Iterable[RecordItem]) -> Iterator[tuple[int, can.Message]]:
     """Each frame of a chunk as ``(lane_index, can.Message)``, as it was sent or received."""
-    for item in items:
-        if isinstance(item, bytes):
-            for lane, timestamp, arbitration_id, flags, dlc, data in PACKED_FRAME.iter_unpack(item):
+    for first, second in items:
+        if isinstance(second, bytes):
+            for lane, timestamp, arbitration_id, flags, dlc, data in PACKED_FRAME.iter_unpack(
+                second
+            ):
                 message = can.Message(
                     timestamp=timestamp,
                     arbitration_id=arbitration_id,
@@ -96,8 +96,9 @@ def frame_messages(items: Iterable[RecordItem]) -> Iterator[tuple[int, can.Messa
                     is_rx=bool(flags & _RECEIVED),
                     dlc=dlc,
                     data=data[:dlc],
+                    channel=first,
                     check=False,
                 )
                 yield lane, message
         else:
-            yield item
+            yield first, second

@@ -23,10 +23,11 @@ FRAMES = [
     can.Message(timestamp=0.006, arbitration_id=0x7FF, is_remote_frame=True, dlc=4),
     can.Message(timestamp=0.007, arbitration_id=0x100, data=bytes(12), is_fd=True),
     can.Message(timestamp=0.008, arbitration_id=0x12C, data=bytes(8), channel="laneB"),
+    can.Message(timestamp=0.009, arbitration_id=0x12D, data=bytes(8), channel="laneB"),
     can.Message(timestamp=1e9 + 0.1, arbitration_id=0x12E, data=b"\xff" * 8),
 ]
-PACKABLE = {0, 1, 2, 8}
-"""Classic data frames whose DLC is their data's length and that carry no channel."""
+PACKABLE = {0, 1, 2, 7, 8, 9}
+"""Classic data frames whose DLC is their data's length (a zenoh bus's carry its channel)."""
 
 
 def _chunk() -> list[RecordItem]:
@@ -38,9 +39,11 @@ def _chunk() -> list[RecordItem]:
 
 def test_classic_data_frames_are_packed_and_the_others_kept_in_order() -> None:
     items = _chunk()
-    packed = sum(len(item) // PACKED_FRAME.size for item in items if isinstance(item, bytes))
-    assert packed == len(PACKABLE)
-    kept = [item[1] for item in items if isinstance(item, tuple)]
+    runs = [
+        (channel, len(run) // PACKED_FRAME.size) for channel, run in items if isinstance(run, bytes)
+    ]
+    assert runs == [(None, 3), ("laneB", 2), (None, 1)]  # a run is one channel's
+    kept = [frame for _, frame in items if isinstance(frame, can.Message)]
     assert kept == [FRAMES[i] for i in range(len(FRAMES)) if i not in PACKABLE]
 
 
