@@ -99,9 +99,10 @@ def open_bus(config: BusConfig) -> can.BusABC:
 
 
 def send_frames(bus: can.BusABC, frames: Sequence[can.Message]) -> None:
-    """Send ``frames`` in order: one sample for the lot on the ``zenoh`` bus (its
-    ``send_batch``), else one ``send`` each. Receivers see the same frames either way."""
-    if isinstance(bus, ZenohBus):
+    """Send ``frames`` in order: one sample for the lot on the ``zenoh`` bus, one queue
+    extension per receiver on the in-process bus (their ``send_batch``), else one ``send``
+    each. Receivers see the same frames either way."""
+    if isinstance(bus, ZenohBus | InProcessBus):
         bus.send_batch(frames)
         return
     send = bus.send

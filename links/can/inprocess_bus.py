@@ -29,14 +29,14 @@ What that means for python-can users, where ``virtual`` differs:
 * ``rx_queue_size`` bounds a bus's queue by dropping its oldest frames (``virtual`` makes
   the sender wait up to its send ``timeout``, then raises); unbounded by default, as there.
 
-Threads: the send path takes no lock. It relies on ``deque.append`` and ``deque.popleft``
-being atomic in CPython (with the GIL), so the bench's single-threaded loop needs none. Any
-number of threads may send; each bus is read (``recv``, :meth:`InProcessBus.recv_pending`) by
-one thread at a time, since its wake-up flag is its own (``can.ThreadSafeBus`` serialises
-readers). A thread's frames arrive in the order it sent them; frames sent by several threads
-at once arrive interleaved, possibly differently on each receiving bus, as on ``virtual``.
-Buses may be opened and shut down from any thread; a frame sent while a bus joins may or may
-not reach it.
+Threads: the send path takes no lock. It relies on ``deque.append``, ``deque.extend`` (of a
+list or tuple) and ``deque.popleft`` being atomic in CPython (with the GIL), so the bench's
+single-threaded loop needs none. Any number of threads may send; each bus is read
+(``recv``, :meth:`InProcessBus.recv_pending`) by one thread at a time, since its wake-up flag
+is its own (``can.ThreadSafeBus`` serialises readers). A thread's frames arrive in the order
+it sent them (a ``send_batch`` together); frames sent by several threads at once arrive
+interleaved, possibly differently on each receiving bus, as on ``virtual``. Buses may be
+opened and shut down from any thread; a frame sent while a bus joins may or may not reach it.
 
 Filters (``can_filters``, ``set_filters``) are applied in software, python-can's own
 ``BusABC._matches_filters`` on each frame taken off the queue; a bus without filters takes
@@ -49,6 +49,7 @@ from __future__ import annotations
 import threading
 import time
 from collections import deque
+from collections.abc import Sequence
 from typing import Any
 
 import can
@@ -121,6 +122,17 @@ class InProcessBus(can.BusABC):
             if bus._waiting:
                 bus._wakeup.set()
 
+    def send_batch(self, frames: Sequence[can.Message]) -> None:
+        """``send`` each of ``frames`` in order, one queue extension per receiving bus: a
+        sender's batch (a sample's AHRS frames, a lane's commands) arrives together and in
+        order, as the same sends one by one would deliver it."""
+        if not self._open:
+            raise self._closed()
+        for bus in self._receivers:
+            bus._queue.extend(frames)
+            if bus._waiting:
+                bus._wakeup.set()
+
     def recv(self, timeout: float | None = None) -> can.Message | None:
         """The next frame: on a bus without filters a waiting one is taken at once, else
         through BusABC's ``recv`` (which logs it) and :meth:`_recv_internal`."""
@@ -137,8 +149,11 @@ class InProcessBus(can.BusABC):
         """
         if not self._open:
             raise self._closed()
-        popleft = self._queue.popleft
-        frames = [popleft() for _ in range(len(self._queue))]
+        queue = self._queue
+        if not queue:
+            return []
+        popleft = queue.popleft
+        frames = [popleft() for _ in range(len(queue))]
         if self._filters is None:
             return frames
         return [frame for frame in frames if self._matches_filters(frame)]

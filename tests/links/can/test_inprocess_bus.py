@@ -358,6 +358,43 @@ def test_recv_pending_takes_every_waiting_frame_in_order(open_bus: OpenBus) -> N
         reader.recv_pending()
 
 
+def test_send_batch_delivers_like_sends_one_by_one(open_bus: OpenBus) -> None:
+    sender = open_bus("inprocess", receive_own_messages=True)
+    readers = [open_bus("inprocess") for _ in range(2)]
+    bounded = open_bus("inprocess", rx_queue_size=3)
+    assert isinstance(sender, InProcessBus)
+    first = [_stamped(arbitration_id=can_id) for can_id in range(4)]
+    single = _stamped(arbitration_id=0x50)
+    second = [_stamped(arbitration_id=can_id) for can_id in range(0x60, 0x62)]
+    sender.send_batch(first)
+    sender.send(single)
+    sender.send_batch(second)
+    sender.send_batch([])
+    sent = [*first, single, *second]
+    for bus in [sender, *readers]:
+        got = _drain(bus)
+        assert len(got) == len(sent) and all(g is s for g, s in zip(got, sent, strict=True))
+    assert [m.arbitration_id for m in _drain(bounded)] == [0x50, 0x60, 0x61]
+    sender.shutdown()
+    with pytest.raises(can.CanOperationError):
+        sender.send_batch(first)
+
+
+def test_send_batch_wakes_a_blocked_recv(open_bus: OpenBus) -> None:
+    sender = open_bus("inprocess")
+    reader = open_bus("inprocess")
+    assert isinstance(sender, InProcessBus) and isinstance(reader, InProcessBus)
+    result: list[can.Message | None] = []
+    thread = threading.Thread(target=lambda: result.append(reader.recv(timeout=60.0)))
+    thread.start()
+    _wait_until(lambda: reader._waiting)
+    frames = [_stamped(arbitration_id=can_id) for can_id in (1, 2)]
+    sender.send_batch(frames)
+    thread.join(DEADLINE_S)
+    assert not thread.is_alive()
+    assert result == [frames[0]] and reader.recv(0.0) is frames[1]
+
+
 def test_rx_queue_size_drops_the_oldest(open_bus: OpenBus) -> None:
     sender = open_bus("inprocess")
     reader = open_bus("inprocess", rx_queue_size=3)
