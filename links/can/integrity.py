@@ -108,6 +108,11 @@ class _Group:
         return self.unwrapped
 
 
+_SlotCheck = tuple[int, int, float, float, float, _Group, int]
+"""One ID of a lane's bus: its slot (for its last code), the sender's node-ID, the inclusive
+range (wire units), the wire-to-SI factor, its group and its position in the group."""
+
+
 class ReceiverSnapshot(msgspec.Struct, frozen=True):
     """What the monitor shows for one bus."""
 
@@ -145,25 +150,28 @@ class LaneReceiver:
         self._groups: dict[str, _Group] = {}
         signals = id_map.lane_signals(lane)
         self._slot_of = {spec.can_id: index for index, spec in enumerate(signals)}
-        self._ids = tuple(spec.can_id for spec in signals)
-        self._node = tuple(lane_spec.node_id(id_map.groups[s.group].sender) for s in signals)
-        self._low = tuple(spec.minimum for spec in signals)
-        self._high = tuple(spec.maximum for spec in signals)
-        self._to_si = tuple(1.0 / spec.si_to_wire for spec in signals)
         self._last_code = [-1] * len(signals)
-        positions: list[int] = []
-        slot_groups: list[_Group] = []
-        for spec in signals:
+        self._checks: dict[int, _SlotCheck] = {}
+        """Per ID, what ``feed_batch`` checks a frame against and files it with, in one
+        lookup."""
+        members: dict[str, int] = {}
+        for slot, spec in enumerate(signals):
             group = self._groups.get(spec.group)
             if group is None:
                 fields = [s.field for s in signals if s.group == spec.group]
                 age = stale_after_s or id_map.groups[spec.group].stale_after_s
                 group = _Group(spec.group, fields, age, spec.group == "surface_commands")
                 self._groups[spec.group] = group
-            positions.append(sum(1 for g in slot_groups if g is group))
-            slot_groups.append(group)
-        self._group_of = tuple(slot_groups)
-        self._position = tuple(positions)
+            position = members[spec.group] = members.get(spec.group, -1) + 1
+            self._checks[spec.can_id] = (
+                slot,
+                lane_spec.node_id(id_map.groups[spec.group].sender),
+                spec.minimum,
+                spec.maximum,
+                1.0 / spec.si_to_wire,
+                group,
+                position,
+            )
 
     @property
     def accepted(self) -> int:
@@ -207,15 +215,13 @@ class LaneReceiver:
         One call per batch (a bus's frames of one cycle) with the lookups done once: the same
         checks as frame by frame, at a fraction of the calls.
         """
-        slot_of = self._slot_of.get
-        nodes, lows, highs, to_si = self._node, self._low, self._high, self._to_si
-        groups, positions = self._group_of, self._position
+        checks = self._checks.get
         last_codes = self._last_code
         counts = self._counts
         accepted = 0
         for message in messages:
-            slot = slot_of(message.arbitration_id)
-            if slot is None or message.is_extended_id or message.is_error_frame:
+            check = checks(message.arbitration_id)
+            if check is None or message.is_extended_id or message.is_error_frame:
                 counts["unknown_id"] += 1
                 continue
             data = message.data
@@ -223,10 +229,11 @@ class LaneReceiver:
                 counts["wrong_dlc"] += 1
                 continue
             node, data_type, service, code, value = _UNPACK(data)
+            slot, sender_node, low, high, to_si, group, position = check
             if data_type != DATA_TYPE_FLOAT:
                 counts["wrong_data_type"] += 1
                 continue
-            if node != nodes[slot]:
+            if node != sender_node:
                 counts["wrong_node"] += 1
                 continue
             last = last_codes[slot]
@@ -241,12 +248,10 @@ class LaneReceiver:
             if not _isfinite(value):
                 counts["non_finite"] += 1
                 continue
-            if value < lows[slot] or value > highs[slot]:
+            if value < low or value > high:
                 counts["out_of_range"] += 1
                 continue
             accepted += 1
-            group = groups[slot]
-            position = positions[slot]
             key = service if group.key_is_service else code
             stamps = group.stamps
             generation = group.generation
@@ -255,7 +260,7 @@ class LaneReceiver:
                 group.key = key
                 group.count = 0
             stamps[position] = generation
-            group.values[position] = value * to_si[slot]
+            group.values[position] = value * to_si
             count = group.count = group.count + 1
             if count == group.size:
                 self._complete(group, key, t)
