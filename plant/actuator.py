@@ -42,13 +42,17 @@ class Actuator:
 
     def __init__(self, spec: ActuatorSpec, position_rad: float = 0.0) -> None:
         self.spec = spec
+        self._limit_rad = spec.limit_rad
         self.position_rad = self._clamp(position_rad)
         self._decay_dt = math.nan
         self._decay = 0.0
+        self._max_move = 0.0
 
     def _clamp(self, value: float) -> float:
-        limit = self.spec.limit_rad
-        return max(-limit, min(limit, value))
+        # max(-limit, min(limit, value)) by the builtins' own comparisons, minus their calls
+        limit = self._limit_rad
+        value = value if value < limit else limit
+        return value if value > -limit else -limit
 
     def reset(self, position_rad: float = 0.0) -> float:
         self.position_rad = self._clamp(position_rad)
@@ -56,14 +60,18 @@ class Actuator:
 
     def step(self, command_rad: float, dt_s: float) -> float:
         """Advance ``dt_s`` with the command held; return the new surface position (rad)."""
-        if not dt_s > 0.0:
-            raise ModelError(f"actuator step must be positive, got {dt_s!r}")
         if dt_s != self._decay_dt:
+            if not dt_s > 0.0:
+                raise ModelError(f"actuator step must be positive, got {dt_s!r}")
             self._decay_dt = dt_s
             self._decay = math.exp(-dt_s / self.spec.tau_s)
+            self._max_move = self.spec.rate_limit_rad_s * dt_s
         target = self._clamp(command_rad)
-        linear = target + (self.position_rad - target) * self._decay
-        max_move = self.spec.rate_limit_rad_s * dt_s
-        move = max(-max_move, min(max_move, linear - self.position_rad))
-        self.position_rad = self._clamp(self.position_rad + move)
+        position = self.position_rad
+        linear = target + (position - target) * self._decay
+        max_move = self._max_move
+        move = linear - position
+        move = move if move < max_move else max_move  # max(-max_move, min(max_move, move))
+        move = move if move > -max_move else -max_move
+        self.position_rad = self._clamp(position + move)
         return self.position_rad
