@@ -130,6 +130,31 @@ class AhrsLane:
     def faults(self) -> tuple[SensorFault, ...]:
         return tuple(self._faults)
 
+    def _faulted(
+        self, measured: dict[str, float], active: list[SensorFault], t: float
+    ) -> dict[str, float] | None:
+        """The measured values as the ``active`` faults make them (a copy), or None when one
+        of them blanks the sample (dropout, the off half of an intermittent)."""
+        if any(f.kind == "dropout" for f in active) or any(
+            f.kind == "intermittent" and ((t - f.start_s) % f.magnitude) < 0.5 * f.magnitude
+            for f in active
+        ):
+            return None
+        values = dict(measured)
+        for fault in active:
+            for name in SIGNALS:
+                if not fault.applies_to(name):
+                    continue
+                if fault.kind == "hardover":
+                    values[name] = fault.magnitude
+                elif fault.kind == "stuck":
+                    values[name] = self._last_reported.get(name, values[name])
+                elif fault.kind == "drift":
+                    values[name] += fault.magnitude * (t - fault.start_s)
+                elif fault.kind == "noise":
+                    values[name] += fault.magnitude * self._normals.take(1)[0]
+        return values
+
     def _measure(self, truth: AircraftState) -> _Measurement:
         cfg, t = self.config, truth.t_s
         vib = 0.0
@@ -176,33 +201,22 @@ class AhrsLane:
         """The lane's report at ``truth.t_s``, or None when a dropout fault blanks it."""
         t = truth.t_s
         self._history.append(self._measure(truth))
-        active = [f for f in self._faults if f.active(t)]
-        latency = self.config.latency_s + sum(f.magnitude for f in active if f.kind == "delay")
+        active = [f for f in self._faults if f.active(t)] if self._faults else []
+        latency = self.config.latency_s
+        if active:
+            latency += sum(f.magnitude for f in active if f.kind == "delay")
         while len(self._history) > 1 and self._history[1].t_s <= t - latency + 1e-12:
             self._history.popleft()
         measured = self._history[0]
-        if any(f.kind == "dropout" for f in active) or any(
-            f.kind == "intermittent" and ((t - f.start_s) % f.magnitude) < 0.5 * f.magnitude
-            for f in active
-        ):
-            return None
-        values = dict(measured.values)
-        for fault in active:
-            for name in SIGNALS:
-                if not fault.applies_to(name):
-                    continue
-                if fault.kind == "hardover":
-                    values[name] = fault.magnitude
-                elif fault.kind == "stuck":
-                    values[name] = self._last_reported.get(name, values[name])
-                elif fault.kind == "drift":
-                    values[name] += fault.magnitude * (t - fault.start_s)
-                elif fault.kind == "noise":
-                    values[name] += fault.magnitude * self._normals.take(1)[0]
-        self._last_reported = values
-        quaternion = measured.quaternion
-        if any(f.applies_to(a) for f in active for a in ("phi", "theta", "psi")):
-            quaternion = quaternion_from_euler(values["phi"], values["theta"], values["psi"])
+        values, quaternion = measured.values, measured.quaternion
+        if active:
+            faulted = self._faulted(values, active, t)
+            if faulted is None:
+                return None
+            values = faulted
+            if any(f.applies_to(a) for f in active for a in ("phi", "theta", "psi")):
+                quaternion = quaternion_from_euler(values["phi"], values["theta"], values["psi"])
+        self._last_reported = values  # read only (a fault works on a copy)
         sample = AhrsSample(
             lane=self.lane,
             seq=self._seq,
