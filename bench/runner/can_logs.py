@@ -35,10 +35,11 @@ from bench.runner.frame_records import RecordItem, pack_frames
 
 PIPE_BYTES = 1 << 20
 """The pipe's buffer is raised to this where the kernel allows (seconds of frames)."""
-CHUNK_FRAMES = 32
-"""Frames are handed to the pipe this many at a time (and the rest at the end), a small
-enough piece of work for the slack of a 1 ms cycle (256 pickled at a time took long enough
-to make cycles overrun)."""
+CHUNK_FRAMES = 128
+"""Frames are handed to the pipe this many at a time (and the rest at the end): packed, 128
+frames are a few short byte strings, pickled and written in about 10 us, a small piece of a
+1 ms cycle's slack (when each frame was pickled as a tuple, 256 at a time made cycles
+overrun); fewer, larger hand-overs spend fewer system calls per frame."""
 BLOCK_AT_BYTES = 8 << 20
 """If the writer falls this far behind, the run waits for it rather than hold more."""
 READY_TIMEOUT_S = 60.0

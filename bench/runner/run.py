@@ -453,6 +453,16 @@ def _always() -> bool:
     return True
 
 
+def _before(clock: Clock, stop_s: float) -> Callable[[], bool]:
+    """A ``keep_going`` that stops the work once ``clock`` reaches ``stop_s``."""
+    now = clock.now
+
+    def keep_going() -> bool:
+        return now() < stop_s
+
+    return keep_going
+
+
 class _RunLoop:
     """The cycle loop and its per-rate side tasks (record, monitor, telemetry, progress)."""
 
@@ -570,12 +580,9 @@ class _RunLoop:
         just sent (else the next lane step does), then the waiting telemetry and monitor
         messages go out, the rows of ``signals.csv`` are built and written (with the no-SAS
         shadow's values as they come), and the CAN log frames are handed to their writer."""
-        now = self.clock.now
-        stop_s = self.timer.deadline(step) - _SLACK_MARGIN_S
-
-        def keep_going() -> bool:
-            return now() < stop_s
-
+        keep_going = _always  # lockstep: the clock stands still until the next cycle
+        if self.mode is RunMode.REALTIME:
+            keep_going = _before(self.clock, self.timer.deadline(step) - _SLACK_MARGIN_S)
         if self.rig.schedule.ahrs_due(step - 1):
             self.rig.prefetch_lane_frames(keep_going)  # the AHRS frames of this cycle
         self._force_progress()
