@@ -73,7 +73,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--no-warm-up",
         action="store_true",
-        help="start a real-time run cold (by default 0.3 s of it runs first in lockstep on a "
+        help="start a real-time run cold (by default 0.15 s of it runs first in lockstep on a "
         "throwaway copy of the rig, so the first cycles do not overrun, and its cycles are the "
         "capacity check's measurement; without it, lanes in the bench are not checked)",
     )

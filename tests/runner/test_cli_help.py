@@ -40,3 +40,12 @@ def test_help_names_every_shipped_config(
     shown = " ".join(capsys.readouterr().out.split())
     names = sorted(path.stem for path in (configs_dir() / folder).glob("*.toml"))
     assert names and ", ".join(names) in shown
+
+
+def test_run_help_gives_the_warm_up_the_run_flies(capsys: pytest.CaptureFixture[str]) -> None:
+    from bench.runner.run import WARM_UP_S
+
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    shown = " ".join(capsys.readouterr().out.split())
+    assert f"by default {WARM_UP_S:g} s of it runs first in lockstep" in shown
