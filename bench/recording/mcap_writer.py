@@ -14,6 +14,7 @@ when there is none), or ``error: <why>``. Then come two kinds of chunk, in the r
 
 At end of file (the run closed the pipe, or died) it completes the MCAP file (summary,
 indexes, fsync) and stops the server, then exits 0; an error is one line on stderr, exit 1.
+A run that died before reading the answer does not stop it (``child_pipe.answer``).
 It runs in its own session, so a Ctrl-C meant for the run does not cut the file short, and
 at idle priority from its start (``child_pipe.start_helper``), every thread of it, the live
 server's too, so it never takes a core from the run's loop.
@@ -40,7 +41,7 @@ from bench.recording.mcap_channels import (
 from bench.recording.mcap_file import McapFile
 from bench.recording.mcap_schemas import ChannelSpec
 from bench.recording.mcap_setup import WriterSetup
-from bench.runner.child_pipe import read_chunk
+from bench.runner.child_pipe import answer, read_chunk
 from bench.runner.frame_records import RecordItem, frame_fields
 from links.can.idmap import load_id_map
 
@@ -159,13 +160,11 @@ def serve(stdin: IO[bytes], stdout: IO[bytes]) -> None:
     try:
         recording = Recording(WriterSetup.from_dict(raw))
     except Exception as error:
-        stdout.write(f"error: {error}\n".encode())
-        stdout.flush()
+        answer(stdout, f"error: {error}")
         raise
-    port = 0 if recording.server is None else recording.server.port
-    stdout.write(f"ok {port}\n".encode())
-    stdout.flush()
     try:
+        # the run may be gone already (killed before this answer): record what it handed over
+        answer(stdout, f"ok {0 if recording.server is None else recording.server.port}")
         while (chunk := read_chunk(stdin)) is not None:
             if isinstance(chunk, list):
                 recording.frames(chunk)

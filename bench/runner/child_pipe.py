@@ -61,6 +61,29 @@ def start_helper(module: str) -> subprocess.Popen[bytes]:
     return process
 
 
+def answer(stdout: IO[bytes], line: str) -> bool:
+    """Say ``line`` to the run on a helper's ``stdout``; ``False`` if nobody reads it any more.
+
+    The run does not wait for its helpers' answers before its cycles, so a run killed
+    outright early may be gone before a helper, at idle priority, has answered: the write
+    fails with ``EPIPE``. The helper is to carry on with what it was handed (the recording
+    process used to die of it with ``run.mcap`` never completed), so its ``stdout`` is then
+    pointed at ``/dev/null``: nothing written later fails, not even the interpreter's last
+    flush of the line at exit.
+    """
+    try:
+        stdout.write(f"{line}\n".encode())
+        stdout.flush()
+    except BrokenPipeError:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        try:
+            os.dup2(devnull, stdout.fileno())
+        finally:
+            os.close(devnull)
+        return False
+    return True
+
+
 class HelperStoppedError(Exception):
     """The helper process ended while bytes were still waiting for its pipe."""
 

@@ -14,9 +14,14 @@ from pathlib import Path
 
 import can
 from mcap_helpers import McapContent, free_udp_port, lockstep_run, read_mcap
+from recording_data import recording_columns, synthetic_rows
 
+from bench.paths import configs_dir
 from bench.recording import read_events, read_signals
+from bench.recording.mcap_setup import WriterSetup
 from bench.recording.summary import read_summary
+from bench.runner.child_pipe import encode_chunk, start_helper
+from links.can.idmap import ID_MAP_FILE_NAME
 
 ROW_TOPICS = ("/truth", "/ahrs/A", "/vote", "/surfaces")
 
@@ -143,3 +148,44 @@ def test_a_run_killed_outright_still_leaves_a_complete_readable_mcap(tmp_path: P
     shorter = min(len(logged), len(recorded))
     assert shorter > 0 and logged[:shorter] == recorded[:shorter]
     assert content.message_count == sum(len(messages) for messages in content.messages.values())
+
+
+def test_a_recording_process_whose_run_died_before_its_answer_still_completes_the_file(
+    tmp_path: Path,
+) -> None:
+    """The run does not wait for the recording process's ``ok`` (unless it serves the live
+    view), so a run killed early is gone before the answer: its write fails with EPIPE, and
+    the process must still record what it was handed and complete the file (it used to die
+    of the ``BrokenPipeError``, ``run.mcap`` left at its first 145 bytes). Here the answer's
+    reader is closed before the process is handed its setup, so it cannot answer in time."""
+    path = tmp_path / "run.mcap"
+    columns = recording_columns()
+    setup = WriterSetup(
+        lanes=("A", "B", "C"),
+        columns=tuple(columns),
+        id_map=str(configs_dir() / "can" / ID_MAP_FILE_NAME),
+        mcap_path=str(path),
+        metadata={"source": "test"},
+    )
+    rows = synthetic_rows(50, len(columns)).tolist()
+    event = {"t_s": 0.25, "kind": "fault_injected", "lane": "B", "signal": "q_dps"}
+    process = start_helper("bench.recording.mcap_writer")
+    assert process.stdin is not None and process.stdout is not None
+    assert process.stderr is not None
+    process.stdout.close()  # nobody reads its answer any more, as when the run was killed
+    items = [("origin", 0.0), *(("row", row) for row in rows), ("event", event)]
+    process.stdin.write(encode_chunk(setup.to_dict()) + encode_chunk(("items", items)))
+    process.stdin.close()
+    try:
+        code = process.wait(timeout=120.0)
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+    said = process.stderr.read().decode(errors="replace")
+    process.stderr.close()
+    assert (code, said) == (0, "")
+    content = read_mcap(path)
+    for topic in ROW_TOPICS:
+        assert len(content.messages[topic]) == len(rows), topic
+    assert len(content.messages["/events"]) == 1
