@@ -3,10 +3,11 @@
 ``python -m bench.runner.can_log_writer`` reads length-prefixed pickled chunks on stdin:
 first the log paths of each lane bus, then lists of frame records, until end of file. It
 answers the paths with one line on stdout, ``ok`` once every file is open, or ``error:
-<why>``. At end of file (the run closed the pipe, or died) it writes what it holds, stops
-every writer (flushed, fsynced, closed) and exits 0; any error is one line on stderr and exit
-1. It runs in its own session, so a Ctrl-C meant for the run does not cut its logs short,
-and at idle priority, so it never takes a core from the run.
+<why>`` (a run already gone does not stop it: ``child_pipe.answer``). At end of file (the
+run closed the pipe, or died) it writes what it holds, stops every writer (flushed, fsynced,
+closed) and exits 0; any error is one line on stderr and exit 1. It runs in its own session,
+so a Ctrl-C meant for the run does not cut its logs short, and at idle priority, so it never
+takes a core from the run.
 
 A chunk of frames is a list of items, packed classic data frames or ``(lane_index,
 can.Message)`` for the others (``bench.runner.frame_records``).
@@ -22,7 +23,7 @@ from typing import IO
 
 import can
 
-from bench.runner.child_pipe import read_chunk
+from bench.runner.child_pipe import answer, read_chunk
 from bench.runner.frame_records import frame_messages
 from links.can.logs import log_writer
 
@@ -64,12 +65,10 @@ def serve(stdin: IO[bytes], stdout: IO[bytes]) -> None:
     try:
         writers = _open_writers(paths)
     except (OSError, ValueError) as error:
-        stdout.write(f"error: {error}\n".encode())
-        stdout.flush()
+        answer(stdout, f"error: {error}")
         raise
-    stdout.write(b"ok\n")
-    stdout.flush()
     try:
+        answer(stdout, "ok")  # a run already gone does not stop the logs (child_pipe.answer)
         while (records := read_chunk(stdin)) is not None:
             for lane_index, message in frame_messages(records):
                 for writer in writers[lane_index]:

@@ -17,6 +17,8 @@ import pytest
 
 from bench.recording.errors import RecordingError
 from bench.runner.can_logs import CanLogProcess
+from bench.runner.child_pipe import encode_chunk, start_helper
+from bench.runner.frame_records import FramePacker
 from bench.runner.run import RunOptions, run_scenario
 from bench.scenario.loader import load_scenario
 from bench.scenario.model import RunMode
@@ -153,6 +155,32 @@ def test_frames_handed_over_survive_the_run_being_killed(tmp_path: Path) -> None
             break
         time.sleep(0.05)
     assert count == 1000
+
+
+def test_a_writer_whose_run_died_before_its_answer_still_writes_its_logs(tmp_path: Path) -> None:
+    """The run reads the writer's ``ok`` only at a later hand-over, so a run killed early is
+    gone before it: the answer's write fails with EPIPE, and the writer must still write and
+    close what it was handed (it used to die of the ``BrokenPipeError``, its logs never
+    stopped). Here the answer's reader is closed before the writer is handed its logs."""
+    path = tmp_path / "can-A.log"
+    packer = FramePacker()
+    packer.add(0, [_frame(index) for index in range(200)])
+    process = start_helper("bench.runner.can_log_writer")
+    assert process.stdin is not None and process.stdout is not None
+    assert process.stderr is not None
+    process.stdout.close()  # nobody reads its answer any more, as when the run was killed
+    process.stdin.write(encode_chunk([[str(path)]]) + encode_chunk(packer.take()))
+    process.stdin.close()
+    try:
+        code = process.wait(timeout=120.0)
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+    said = process.stderr.read().decode(errors="replace")
+    process.stderr.close()
+    assert (code, said) == (0, "")
+    assert len(path.read_text().splitlines()) == 200
 
 
 def test_the_writer_runs_at_idle_priority(tmp_path: Path) -> None:
