@@ -31,7 +31,7 @@ from bench.runner.child_pipe import (
     wait_for_helper,
     write_to_helper,
 )
-from bench.runner.frame_records import RecordItem, pack_frames
+from bench.runner.frame_records import FramePacker
 
 PIPE_BYTES = 1 << 20
 """The pipe's buffer is raised to this where the kernel allows (seconds of frames)."""
@@ -67,8 +67,7 @@ class CanLogProcess:
         self._lane_index = {lane: index for index, lane in enumerate(self._paths)}
         self._pending: deque[tuple[int, Sequence[can.Message]]] = deque()
         self._backlog = 0
-        self._packed: list[RecordItem] = []
-        self._packed_frames = 0
+        self._packer = FramePacker()
         self._out = bytearray()
         self._closed = False
         self._ready = False
@@ -124,14 +123,15 @@ class CanLogProcess:
     def write(self, keep_going: Callable[[], bool] | None = None, limit: int | None = None) -> int:
         """Hand held frames over in order while ``keep_going()`` (checked before each batch)
         and until at least ``limit`` of them are taken; returns how many were taken."""
-        pending, packed = self._pending, self._packed
+        pending, packer = self._pending, self._packer
+        if not pending:
+            return 0
         done = 0
         while pending and (limit is None or done < limit) and (keep_going is None or keep_going()):
             lane, frames = pending.popleft()
-            pack_frames(packed, lane, frames)
+            packer.add(lane, frames)
             done += len(frames)
-            self._packed_frames += len(frames)
-            if self._packed_frames >= CHUNK_FRAMES:
+            if packer.frames >= CHUNK_FRAMES:
                 self._hand_over(block=False)
         self._backlog -= done
         return done
@@ -161,11 +161,9 @@ class CanLogProcess:
     def _hand_over(self, block: bool) -> None:
         """Pickle the packed frames onto the outgoing bytes and write what the pipe takes
         (all of it when ``block``, or when the writer is far behind)."""
-        if self._packed:
-            chunk = encode_chunk(self._packed)
+        if self._packer.frames:
+            chunk = encode_chunk(self._packer.take())
             self._out += chunk
-            self._packed.clear()
-            self._packed_frames = 0
             if self._tee is not None:
                 self._tee(chunk)
         self._send(block=block or len(self._out) >= BLOCK_AT_BYTES)

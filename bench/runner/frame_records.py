@@ -30,32 +30,58 @@ RecordItem = tuple[Any, bytes] | tuple[int, can.Message]
 """One item of a chunk (module docstring): a channel and packed frames, or one frame."""
 
 
-def pack_frames(items: list[RecordItem], lane: int, frames: Sequence[can.Message]) -> None:
-    """Append ``frames`` of the bus with index ``lane`` to the chunk ``items``, in order."""
-    pack = PACKED_FRAME.pack
-    run = bytearray()
-    run_channel: Any = None
-    for frame in frames:
-        data = frame.data
-        dlc = frame.dlc
-        if dlc == len(data) and not (frame.is_error_frame or frame.is_remote_frame or frame.is_fd):
-            channel = frame.channel
-            if channel != run_channel:
-                if run:
-                    items.append((run_channel, bytes(run)))
-                    run.clear()
-                run_channel = channel
-            flags = _EXTENDED if frame.is_extended_id else 0
-            if frame.is_rx:
-                flags |= _RECEIVED
-            run += pack(lane, frame.timestamp, frame.arbitration_id, flags, dlc, data)
-            continue
-        if run:
-            items.append((run_channel, bytes(run)))
-            run.clear()
-        items.append((lane, frame))
-    if run:
-        items.append((run_channel, bytes(run)))
+class FramePacker:
+    """Builds one chunk (module docstring) from batches of frames, in order.
+
+    Consecutive packable frames of one channel go into one run however many batches they
+    came in (the bench's own frames, nearly all of them, make one run a chunk): a chunk is
+    then a few long byte strings, cheap to pickle and to unpickle.
+    """
+
+    def __init__(self) -> None:
+        self._items: list[RecordItem] = []
+        self._run = bytearray()
+        self._run_channel: Any = None
+        self.frames = 0
+        """Frames added since the last :meth:`take`."""
+
+    def add(self, lane: int, frames: Sequence[can.Message]) -> None:
+        """Append ``frames`` of the bus with index ``lane``, in order."""
+        pack = PACKED_FRAME.pack
+        run, run_channel, items = self._run, self._run_channel, self._items
+        for frame in frames:
+            data = frame.data
+            dlc = frame.dlc
+            if dlc == len(data) and not (
+                frame.is_error_frame or frame.is_remote_frame or frame.is_fd
+            ):
+                channel = frame.channel
+                if channel != run_channel:
+                    if run:
+                        items.append((run_channel, bytes(run)))
+                        run.clear()
+                    run_channel = channel
+                flags = _EXTENDED if frame.is_extended_id else 0
+                if frame.is_rx:
+                    flags |= _RECEIVED
+                run += pack(lane, frame.timestamp, frame.arbitration_id, flags, dlc, data)
+                continue
+            if run:
+                items.append((run_channel, bytes(run)))
+                run.clear()
+            items.append((lane, frame))
+        self._run_channel = run_channel
+        self.frames += len(frames)
+
+    def take(self) -> list[RecordItem]:
+        """The chunk of every frame added since the last call (empty if none)."""
+        items = self._items
+        if self._run:
+            items.append((self._run_channel, bytes(self._run)))
+            self._run.clear()
+        self._items = []
+        self.frames = 0
+        return items
 
 
 def frame_fields(

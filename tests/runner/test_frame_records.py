@@ -8,10 +8,10 @@ import pytest
 
 from bench.runner.frame_records import (
     PACKED_FRAME,
+    FramePacker,
     RecordItem,
     frame_fields,
     frame_messages,
-    pack_frames,
 )
 
 FRAMES = [
@@ -31,10 +31,12 @@ PACKABLE = {0, 1, 2, 7, 8, 9}
 
 
 def _chunk() -> list[RecordItem]:
-    items: list[RecordItem] = []
-    pack_frames(items, 2, FRAMES[:4])
-    pack_frames(items, 0, FRAMES[4:])
-    return items
+    packer = FramePacker()
+    packer.add(2, FRAMES[:2])  # batches of packable frames of one channel make one run
+    packer.add(2, FRAMES[2:4])
+    packer.add(0, FRAMES[4:])
+    assert packer.frames == len(FRAMES)
+    return packer.take()
 
 
 def test_classic_data_frames_are_packed_and_the_others_kept_in_order() -> None:
@@ -45,6 +47,18 @@ def test_classic_data_frames_are_packed_and_the_others_kept_in_order() -> None:
     assert runs == [(None, 3), ("laneB", 2), (None, 1)]  # a run is one channel's
     kept = [frame for _, frame in items if isinstance(frame, can.Message)]
     assert kept == [FRAMES[i] for i in range(len(FRAMES)) if i not in PACKABLE]
+
+
+def test_a_packer_starts_each_chunk_afresh() -> None:
+    packer = FramePacker()
+    assert packer.take() == []
+    packer.add(1, FRAMES[:1])
+    first = packer.take()
+    packer.add(1, FRAMES[1:2])
+    second = packer.take()
+    assert packer.frames == 0 and packer.take() == []
+    assert [len(run) for _, run in [*first, *second]] == [PACKED_FRAME.size] * 2
+    assert [m.arbitration_id for _, m in frame_messages([*first, *second])] == [0x12C, 0x12D]
 
 
 @pytest.mark.parametrize("index", range(len(FRAMES)))
