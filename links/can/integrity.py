@@ -25,7 +25,6 @@ So a consumer only ever sees whole, validated values.
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable, Iterable
 from typing import Final
@@ -57,7 +56,6 @@ REJECT_REASONS: Final = (
 
 _FRAME_DLC: Final = 8
 _UNPACK: Final = FRAME.unpack
-_isfinite: Final = math.isfinite
 
 
 class _Group:
@@ -245,7 +243,7 @@ class LaneReceiver:
                 self._lost += (code - last - 1) % CODE_MODULUS
                 counts["code_gap"] += 1
                 continue
-            if not _isfinite(value):
+            if value - value != 0.0:  # NaN or infinite (a float32 never overflows this)
                 counts["non_finite"] += 1
                 continue
             if value < low or value > high:
