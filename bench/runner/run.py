@@ -504,6 +504,12 @@ class _RunLoop:
         self.monitor_every = round(rates.plant_hz / rates.monitor_hz)
         self.telemetry_every = round(rates.plant_hz / rates.telemetry_hz)
         self.telemetry_cycle = schedule.quiet_cycle(self.telemetry_every, self.record_every)
+        self.poll_every = schedule.fcc_every * max(1, self.telemetry_every // schedule.fcc_every)
+        """The ground station is served in the manager's cycle of every FCC frame that starts a
+        telemetry period (with the defaults every fourth, 50 times a second), between two FCC
+        frames, so a parameter it sets reaches every lane before the same frame. Each poll
+        costs 10-15 us even with nothing to read; at every FCC frame that was 1-2 % of the
+        bench's CPU, for answers a few milliseconds sooner."""
         self.events: list[dict[str, Any]] = []
         self.transients: list[dict[str, Any]] = []
         self.completed = 0
@@ -551,8 +557,8 @@ class _RunLoop:
                 self._rows.append(self.row.snapshot(rig, step))
             if self.vehicle is not None:
                 now = self.clock.now()
-                if rig.schedule.manager_due(k):  # the ground station, once per FCC frame
-                    self.vehicle.poll(now)
+                if k % self.poll_every == rig.schedule.manager_phase:
+                    self.vehicle.poll(now)  # the ground station (see ``poll_every``)
                 if k % self.telemetry_every == self.telemetry_cycle:
                     self._side_tasks.extend(self.vehicle.due_sends(now))
             if step % self.monitor_every == 0 and (
