@@ -92,17 +92,6 @@ def monitor_key(run: str, topic: str, name: str | None = None) -> str:
     return f"{ROOT}/{run}/{topic}"
 
 
-def _finite(value: Any) -> Any:
-    """``value`` with non-finite floats replaced by None (JSON has no NaN or Infinity)."""
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, Mapping):
-        return {str(k): _finite(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_finite(v) for v in value]
-    return value
-
-
 def _to_json_value(value: Any) -> Any:
     """Fallback for numpy scalars and arrays (``.tolist()``/``.item()``)."""
     for method in ("tolist", "item"):
@@ -112,22 +101,19 @@ def _to_json_value(value: Any) -> Any:
     raise TypeError(f"{type(value).__name__} is not JSON serialisable")
 
 
+_JSON = msgspec.json.Encoder(enc_hook=_to_json_value)
+"""Compact JSON; NaN and infinities become null (msgspec's own rule), numpy values lists and
+numbers. About a twentieth of ``json.dumps``' time for a monitor message."""
+
+
 def encode_payload(payload: Mapping[str, Any]) -> bytes:
     """Compact JSON bytes of ``payload``; NaN and infinities become null."""
     if not isinstance(payload, Mapping):
         raise FrameError("not_object", f"monitor payload must be a mapping, got {payload!r}")
     try:
-        try:
-            text = json.dumps(
-                payload, separators=(",", ":"), allow_nan=False, default=_to_json_value
-            )
-        except ValueError:
-            text = json.dumps(
-                _finite(payload), separators=(",", ":"), allow_nan=False, default=_to_json_value
-            )
-    except (TypeError, ValueError) as error:
+        return _JSON.encode(payload)
+    except (TypeError, ValueError, msgspec.EncodeError) as error:
         raise FrameError("not_json", f"monitor payload: {error}") from error
-    return text.encode()
 
 
 def decode_payload(data: bytes) -> dict[str, Any]:
@@ -166,6 +152,7 @@ class MonitorPublisher:
         self._periods = self._rate_periods(max_rate_hz, rate_hz or {})
         self._clock = clock
         self._publishers: dict[str, zenoh.Publisher] = {}
+        self._keys: dict[tuple[str, str | None], str] = {}  # checked once each
         self._next_allowed: dict[str, float] = {}
         self._pending: dict[str, bytes] = {}
         self._status: Mapping[str, Any] = {}
@@ -216,7 +203,9 @@ class MonitorPublisher:
         """Publish ``payload`` on ``topic`` (``name`` for named topics); False if held back."""
         if self._closed:
             raise LinkClosedError(f"monitor publisher of run {self.run} is closed")
-        key = monitor_key(self.run, topic, name)
+        key = self._keys.get((topic, name))
+        if key is None:
+            key = self._keys[(topic, name)] = monitor_key(self.run, topic, name)
         data = encode_payload(payload)
         period = self._periods[topic]
         if period > 0.0:
