@@ -104,7 +104,10 @@ class AircraftPlant:
         self._u0, self._w0, self._th0 = trim.U0_m_s, trim.W0_m_s, trim.theta0_rad
         self._alpha0 = math.atan2(trim.W0_m_s, trim.U0_m_s)
         self._collective = self._b.shape[1] == 4  # a fourth input: the collective channel
-        self._x: FloatArray = np.zeros(self._a.shape[0])
+        n, m = self._b.shape
+        self._xu: FloatArray = np.zeros(n + m)
+        """``[x; u]``, the product's operand, kept in place: the state is its first ``n``."""
+        self._x: FloatArray = self._xu[:n]  # a view: the state as the last step left it
         self._t0_s = 0.0
         self._ticks: dict[float, int] = {}
         self._t_s = 0.0
@@ -137,7 +140,7 @@ class AircraftPlant:
             if name not in self.state_names:
                 raise ModelError(f"unknown plant state {name!r}; states: {self.state_names}")
             x[self.state_names.index(name)] = float(value)
-        self._x = x
+        self._x[:] = x
         self._t0_s = t_s
         self._ticks = {}
         self._t_s = t_s
@@ -152,19 +155,14 @@ class AircraftPlant:
 
     def advance(self, dt_s: float, surfaces: Surfaces) -> None:
         """Advance ``dt_s`` with ``surfaces`` held, leaving ``state`` to be derived when read."""
-        n = self._x.shape[0]
+        xu, n = self._xu, self._x.shape[0]
+        xu[n] = surfaces.eta_rad
+        xu[n + 1] = surfaces.xi_rad
+        xu[n + 2] = surfaces.zeta_rad
         if self._collective:
-            u: tuple[float, ...] = (
-                surfaces.eta_rad,
-                surfaces.xi_rad,
-                surfaces.zeta_rad,
-                surfaces.collective_rad,
-            )
-        else:
-            u = (surfaces.eta_rad, surfaces.xi_rad, surfaces.zeta_rad)
-        xu = np.concatenate((self._x, u))
+            xu[n + 3] = surfaces.collective_rad
         out = self._stepper(dt_s) @ xu
-        self._x = out[:n]
+        xu[:n] = out[:n]
         ticks = self._ticks.get(dt_s, 0) + 1
         self._ticks[dt_s] = ticks
         # time from step counts, not a running sum: step k of dt is exactly t0 + k dt
