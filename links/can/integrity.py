@@ -25,6 +25,7 @@ So a consumer only ever sees whole, validated values.
 
 from __future__ import annotations
 
+import struct
 import time
 from collections.abc import Callable, Iterable
 from typing import Final
@@ -222,11 +223,14 @@ class LaneReceiver:
             if check is None or message.is_extended_id or message.is_error_frame:
                 counts["unknown_id"] += 1
                 continue
-            data = message.data
-            if message.dlc != _FRAME_DLC or len(data) != _FRAME_DLC or message.is_remote_frame:
+            if message.dlc != _FRAME_DLC or message.is_remote_frame:
                 counts["wrong_dlc"] += 1
                 continue
-            node, data_type, service, code, value = _UNPACK(data)
+            try:  # unpacks exactly 8 bytes: any other length of data is the DLC's reject too
+                node, data_type, service, code, value = _UNPACK(message.data)
+            except struct.error:
+                counts["wrong_dlc"] += 1
+                continue
             slot, sender_node, low, high, to_si, group, position = check
             if data_type != DATA_TYPE_FLOAT:
                 counts["wrong_data_type"] += 1
