@@ -158,6 +158,19 @@ def test_foreign_lane_frames_are_rejected_not_delivered(id_map: IdMap) -> None:
     assert receiver.latest_ahrs(0.0) is None
 
 
+def test_a_dlc_of_eight_over_other_data_is_the_dlcs_reject(id_map: IdMap) -> None:
+    receiver = LaneReceiver(id_map, "A")
+    good = LaneEncoder(id_map, "A").encode_ahrs(random_sample(random.Random(7), "A", 0))[0]
+    for data in (bytes(good.data[:3]), bytes(good.data) + b"\x00" * 4, b""):
+        frame = can.Message(
+            arbitration_id=good.arbitration_id, is_extended_id=False, dlc=8, data=data, check=False
+        )
+        assert frame.dlc == 8 and len(frame.data) != 8
+        assert not receiver.feed(frame, 0.0)
+    assert receiver.counters()["wrong_dlc"] == 3
+    assert receiver.feed(good, 0.0)  # nothing of those frames was taken for this ID's code
+
+
 def test_stale_values_are_withheld_and_counted_once(id_map: IdMap) -> None:
     rng = random.Random(6)
     receiver = LaneReceiver(id_map, "A", stale_after_s=0.05)
