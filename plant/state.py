@@ -66,7 +66,9 @@ class AhrsSample(msgspec.Struct, frozen=True):
     ``seq`` counts the lane's samples from 0 and is what latency tracing follows through the
     links. ``t_s`` is the bench time at which the sample was taken (before any modelled
     latency). Rates in rad/s, specific force in m/s^2, angles in rad, ``quaternion`` is
-    ``(w, x, y, z)`` body-to-earth.
+    ``(w, x, y, z)`` body-to-earth, or ``None`` in a sample rebuilt from the bus by a
+    receiver asked not to (the CAN frames carry the Euler angles only, and the FCC lanes fly
+    on those: nine rebuilt quaternions per FCC frame that nothing read).
     """
 
     lane: str
@@ -82,7 +84,7 @@ class AhrsSample(msgspec.Struct, frozen=True):
     theta: float
     psi: float
     beta: float
-    quaternion: tuple[float, float, float, float]
+    quaternion: tuple[float, float, float, float] | None
 
     @property
     def nz_g(self) -> float:

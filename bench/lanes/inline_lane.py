@@ -36,7 +36,9 @@ class InlineFccLane:
         self.name = lane.name
         self.alive = True
         self._command_bus = command_bus
-        self._receivers = {sensor: LaneReceiver(id_map, sensor) for sensor in lane.group}
+        self._receivers = {  # the laws fly on the rates and angles, not on a quaternion
+            sensor: LaneReceiver(id_map, sensor, quaternions=False) for sensor in lane.group
+        }
         self._encoder = LaneEncoder(id_map, lane.name)
 
     def step(

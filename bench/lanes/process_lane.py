@@ -159,7 +159,9 @@ class LaneProcess:
         id_map = description.id_map
         self.encoder = LaneEncoder(id_map, options.lane)
         sensor_lanes = tuple(dict.fromkeys((*self.fcc.group, options.lane)))
-        self.receivers = {lane: LaneReceiver(id_map, lane) for lane in sensor_lanes}
+        self.receivers = {  # the laws fly on the rates and angles, not on a quaternion
+            lane: LaneReceiver(id_map, lane, quaternions=False) for lane in sensor_lanes
+        }
         self._bus_configs = {
             lane: lane_bus_config(
                 scenario,

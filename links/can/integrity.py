@@ -127,7 +127,9 @@ class LaneReceiver:
 
     ``feed`` takes frames with the caller's monotonic (or simulated) receive time; ``latest_*``
     take the current time of the same clock to judge staleness. If ``latency`` is given, each
-    completed surface command is reported to it with its source code and receive time.
+    completed surface command is reported to it with its source code and receive time. An
+    AHRS sample's quaternion is rebuilt from its Euler angles, unless ``quaternions=False``
+    (a consumer that flies on the angles; the sample's ``quaternion`` is then ``None``).
     """
 
     def __init__(
@@ -138,8 +140,10 @@ class LaneReceiver:
         bus_name: str | None = None,
         latency: LatencyTracker | None = None,
         stale_after_s: float | None = None,
+        quaternions: bool = True,
     ) -> None:
         lane_spec = id_map.lane(lane)
+        self._quaternions = quaternions
         self.lane = lane
         self.bus_name = bus_name if bus_name is not None else id_map.bus.channels[lane]
         self._latency = latency
@@ -298,7 +302,7 @@ class LaneReceiver:
                 theta=theta,
                 psi=psi,
                 beta=beta,
-                quaternion=quaternion_from_euler(phi, theta, psi),
+                quaternion=quaternion_from_euler(phi, theta, psi) if self._quaternions else None,
             )
         elif group.name == "surface_commands":
             value = SurfaceCommand(

@@ -111,7 +111,7 @@ def sys_status(snapshot: VehicleSnapshot) -> MavMessage:
 
 def _quaternion(snapshot: VehicleSnapshot) -> tuple[float, float, float, float]:
     a = snapshot.attitude
-    if isinstance(a, AhrsSample):
+    if isinstance(a, AhrsSample) and a.quaternion is not None:
         return a.quaternion
     return quaternion_from_euler(a.phi, a.theta, a.psi)
 

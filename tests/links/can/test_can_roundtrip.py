@@ -9,6 +9,7 @@ import random
 import can
 import pytest
 from can_values import angle_error, at, random_command, random_pilot, random_sample, random_surfaces
+from msgspec.structs import replace
 
 from links.can.bus import BusConfig, LaneBuses, lane_bus_configs
 from links.can.canaerospace import CanFrame, LaneEncoder
@@ -43,6 +44,7 @@ def _assert_sample_matches(got: AhrsSample, want: AhrsSample) -> None:
     assert angle_error(got.psi, want.psi) <= 2 * math.pi * FLOAT32_REL
     assert 0.0 <= got.psi <= 2 * math.pi
     expected_q = quaternion_from_euler(want.phi, want.theta, want.psi)
+    assert got.quaternion is not None
     sign = 1.0 if sum(a * b for a, b in zip(got.quaternion, expected_q, strict=True)) > 0 else -1.0
     for a, b in zip(got.quaternion, expected_q, strict=True):
         assert abs(a - sign * b) < 1e-6
@@ -68,6 +70,21 @@ def test_every_ahrs_signal_round_trips_and_codes_roll_over(
     assert sum(receiver.counters().values()) == 0
     assert receiver.lost_frames == 0
     assert receiver.last_code(300) == 599 % 256
+
+
+def test_a_receiver_asked_not_to_rebuild_quaternions_gives_the_same_samples_without(
+    id_map: IdMap,
+) -> None:
+    rng = random.Random(3)
+    encoder = LaneEncoder(id_map, "A")
+    full, lean = LaneReceiver(id_map, "A"), LaneReceiver(id_map, "A", quaternions=False)
+    for seq in range(5):
+        frames = encoder.encode_ahrs(random_sample(rng, "A", seq), timestamp=seq * 0.005)
+        assert full.feed_batch(frames, seq * 0.005) == lean.feed_batch(frames, seq * 0.005) == 10
+        with_q, without_q = full.latest_ahrs(seq * 0.005), lean.latest_ahrs(seq * 0.005)
+        assert with_q is not None and without_q is not None
+        assert with_q.quaternion is not None and without_q.quaternion is None
+        assert replace(without_q, quaternion=with_q.quaternion) == with_q
 
 
 def test_raw_message_codes_wrap_from_255_to_0(id_map: IdMap) -> None:

@@ -6,13 +6,21 @@ import math
 
 import pytest
 from mavlink_support import snapshot
+from msgspec.structs import replace
 from pymavlink.dialects.v20 import common as mavlink2
 
 from links.errors import LinkConfigurationError
 from links.mavlink import FailureType, FailureUnit, ParameterSpec, ParameterTable
 from links.mavlink.scheduler import MessageScheduler
 from links.mavlink.transport import MavutilTransport
-from links.mavlink.vehicle_messages import ServoOutputMap, heartbeat, servo_output_raw, sys_status
+from links.mavlink.vehicle_messages import (
+    ServoOutputMap,
+    attitude_quaternion,
+    heartbeat,
+    servo_output_raw,
+    sys_status,
+)
+from plant.kinematics import quaternion_from_euler
 
 
 def test_schedule_keeps_absolute_deadlines() -> None:
@@ -71,3 +79,14 @@ def test_enums_match_the_dialect() -> None:
 def test_bad_connection_strings_are_config_errors(url: str) -> None:
     with pytest.raises(LinkConfigurationError, match="MAVLink endpoint"):
         MavutilTransport(url)
+
+
+def test_attitude_quaternion_is_the_samples_own_or_rebuilt_from_its_angles() -> None:
+    sent = snapshot(1.0)
+    sample = sent.attitude
+    own = attitude_quaternion(sent)
+    assert [own.q1, own.q2, own.q3, own.q4] == pytest.approx(sample.quaternion, abs=1e-7)
+    without = replace(sent, attitude=replace(sample, quaternion=None))
+    rebuilt = attitude_quaternion(without)
+    expected = quaternion_from_euler(sample.phi, sample.theta, sample.psi)
+    assert [rebuilt.q1, rebuilt.q2, rebuilt.q3, rebuilt.q4] == pytest.approx(expected, abs=1e-7)
