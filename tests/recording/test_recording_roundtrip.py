@@ -23,6 +23,7 @@ from bench.recording import (
     read_signals,
     read_summary,
 )
+from bench.recording.signals import format_row
 
 
 def _summary(events: list[dict[str, Any]]) -> dict[str, Any]:
@@ -154,3 +155,33 @@ def test_schema_errors_name_the_problem(tmp_path: Path) -> None:
     with RunRecorder(folder, columns) as recorder, pytest.raises(SignalSchemaError, match="row"):
         recorder.append_row([0.0] * (len(columns) - 1))
     assert read_signals(folder.signals_path).rows == 0
+
+
+def test_every_float_is_written_in_text_that_reads_back_to_it() -> None:
+    rng = np.random.default_rng(11)
+    bits = rng.integers(0, 2**63, size=4000, dtype=np.uint64)
+    values = [
+        *bits.view(np.float64).tolist(),  # every exponent: subnormals, huge, NaN payloads
+        *rng.normal(0.0, 1e-5, 1000).tolist(),  # where repr would write e-05 or e-06
+        0.0,
+        -0.0,
+        1.0,
+        1e16,
+        5e-324,
+        float("inf"),
+        float("-inf"),
+        float("nan"),
+    ]
+    for start in range(0, len(values), 37):
+        row = values[start : start + 37]
+        line = format_row(row)
+        assert line.endswith(b"\n") and b"\n" not in line[:-1]
+        cells = line[:-1].decode("ascii").split(",")
+        assert len(cells) == len(row)
+        for cell, value in zip(cells, row, strict=True):
+            back = float(cell)
+            if value != value:
+                assert cell == "nan"
+            else:
+                assert back == value and np.signbit(back) == np.signbit(value), cell
+                assert cell in {"inf", "-inf"} or "inf" not in cell
