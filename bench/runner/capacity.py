@@ -71,14 +71,17 @@ class CapacityCheck(msgspec.Struct, frozen=True):
         behind_periods: float = 0.0,
         lanes_inline: bool = False,
     ) -> CapacityCheck:
-        """The check of the cycles ``stats`` covers."""
+        """The check of the cycles ``stats`` covers (timed with the thread's CPU clock)."""
+        cpu = stats.execution_cpu_us
+        if cpu is None:
+            raise ValueError(f"capacity check of the {source}: its CPU times were not measured")
         return cls(
             source=source,
             cycles=cycles,
             period_us=stats.period_us,
-            execution_p50_us=stats.execution_cpu_us.p50,
-            execution_p99_us=stats.execution_cpu_us.p99,
-            execution_max_us=stats.execution_cpu_us.max,
+            execution_p50_us=cpu.p50,
+            execution_p99_us=cpu.p99,
+            execution_max_us=cpu.max,
             max_load=max_load,
             forced=forced,
             lane_loads=lane_loads,

@@ -61,7 +61,9 @@ class TimingStats(msgspec.Struct, frozen=True):
     overruns_machine: int
     period_us: float = 0.0
     execution_us: Percentiles = Percentiles(0.0, 0.0, 0.0)
-    execution_cpu_us: Percentiles = Percentiles(0.0, 0.0, 0.0)
+    execution_cpu_us: Percentiles | None = Percentiles(0.0, 0.0, 0.0)
+    """The cycles' CPU time from wake-up to the end of their work; ``None`` for a loop that
+    does not read the thread's CPU clock (lockstep: see :class:`LoopTimer`)."""
 
     @property
     def load_p50(self) -> float:
@@ -74,28 +76,38 @@ class TimingStats(msgspec.Struct, frozen=True):
         return self.execution_us.p99 / self.period_us if self.period_us > 0 else 0.0
 
     def to_dict(self) -> dict[str, object]:
-        """The ``timing`` block of ``summary.json`` (and of the live ``timing`` message)."""
-        return {
+        """The ``timing`` block of ``summary.json`` (and of the live ``timing`` message);
+        ``execution_cpu_us`` only where it was measured."""
+        timing: dict[str, object] = {
             "lateness_us": {"p50": self.p50_us, "p99": self.p99_us, "max": self.max_us},
             "overruns": self.overruns,
             "overruns_machine": self.overruns_machine,
             "cycles": self.cycles,
             "period_us": self.period_us,
             "execution_us": self.execution_us.to_dict(),
-            "execution_cpu_us": self.execution_cpu_us.to_dict(),
-            "load": {"p50": self.load_p50, "p99": self.load_p99},
         }
+        if self.execution_cpu_us is not None:
+            timing["execution_cpu_us"] = self.execution_cpu_us.to_dict()
+        timing["load"] = {"p50": self.load_p50, "p99": self.load_p99}
+        return timing
 
 
 class LoopTimer:
-    """Waits for each cycle's absolute deadline and records how late the wake-up was."""
+    """Waits for each cycle's absolute deadline and records how late the wake-up was.
+
+    ``cpu_time`` is the thread's CPU clock, read at each wake-up and end of work for the
+    cycles' CPU execution times and the overruns' causes. ``None`` reads no CPU clock (a
+    system call each time, 1-2 us): for a lockstep run, whose cycles never wait nor overrun
+    and whose execution times are on the wall clock anyway; the warm-up, the capacity
+    check's measurement, reads it.
+    """
 
     def __init__(
         self,
         clock: Clock,
         period_s: float,
         max_cycles: int,
-        cpu_time: Callable[[], float] = time.thread_time,
+        cpu_time: Callable[[], float] | None = time.thread_time,
         work_clock: Callable[[], float] = time.perf_counter,
     ) -> None:
         if not period_s > 0.0:
@@ -133,7 +145,8 @@ class LoopTimer:
             idle(deadline - IDLE_MARGIN_S)
         self._clock.sleep_until(deadline)
         self._woke_s = now = self._clock.now()
-        self._woke_cpu_s = self._cpu_time()
+        if self._cpu_time is not None:
+            self._woke_cpu_s = self._cpu_time()
         self._work_start_s = self._work_clock()
         self._woke_late_s = lateness = now - deadline
         if self._cycles < self._lateness_s.size:
@@ -148,7 +161,8 @@ class LoopTimer:
         index = self._executed
         if index < self._execution_s.size:
             self._execution_s[index] = executed
-            self._execution_cpu_s[index] = self._cpu_time() - self._woke_cpu_s
+            if self._cpu_time is not None:
+                self._execution_cpu_s[index] = self._cpu_time() - self._woke_cpu_s
             self._executed = index + 1
         return executed
 
@@ -159,7 +173,9 @@ class LoopTimer:
         if overran:
             self._overruns += 1
             half = 0.5 * self._period_s
-            off_cpu_s = (now - self._woke_s) - (self._cpu_time() - self._woke_cpu_s)
+            off_cpu_s = 0.0  # without a CPU clock none of it is known to be the machine's
+            if self._cpu_time is not None:
+                off_cpu_s = (now - self._woke_s) - (self._cpu_time() - self._woke_cpu_s)
             if self._overran:  # catching up: the run of overruns keeps its cause
                 machine = self._machine_chain or off_cpu_s >= half
             else:
@@ -205,7 +221,9 @@ class LoopTimer:
             ),
             execution_cpu_us=Percentiles.of(
                 self._window(self._execution_cpu_s, self._executed, last, skip)
-            ),
+            )
+            if self._cpu_time is not None
+            else None,
         )
 
     @staticmethod

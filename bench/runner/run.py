@@ -260,6 +260,7 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
                 else None
             ),
             recording=recording,
+            cpu_times=mode is RunMode.REALTIME,
         )
         startup_s = process_age_s()
         wall_start, cpu_start = time.monotonic(), time.process_time()
@@ -464,7 +465,11 @@ def _before(clock: Clock, stop_s: float) -> Callable[[], bool]:
 
 
 class _RunLoop:
-    """The cycle loop and its per-rate side tasks (record, monitor, telemetry, progress)."""
+    """The cycle loop and its per-rate side tasks (record, monitor, telemetry, progress).
+
+    ``cpu_times``: time the cycles on the thread's CPU clock too (real time and the warm-up,
+    whose figures the capacity check takes; not a lockstep run).
+    """
 
     def __init__(
         self,
@@ -484,6 +489,7 @@ class _RunLoop:
         max_behind_s: float | None = None,
         probe: _CapacityProbe | None = None,
         recording: RecordingProcess | None = None,
+        cpu_times: bool = True,
     ) -> None:
         rates = rig.scenario.rates
         schedule = rig.schedule
@@ -499,7 +505,9 @@ class _RunLoop:
         self.can_logs = can_logs
         self.stop = stop or StopRequest()
         self.cycles = round(duration_s * rates.plant_hz)
-        self.timer = LoopTimer(clock, schedule.dt_s, self.cycles)
+        self.timer = LoopTimer(  # a lockstep run's CPU times would cost for no one (LoopTimer)
+            clock, schedule.dt_s, self.cycles, cpu_time=time.thread_time if cpu_times else None
+        )
         self.record_every = round(rates.plant_hz / rates.record_hz)
         self.monitor_every = round(rates.plant_hz / rates.monitor_hz)
         self.telemetry_every = round(rates.plant_hz / rates.telemetry_hz)

@@ -150,6 +150,7 @@ def test_lockstep_runs_get_no_default_timing_criterion_and_no_capacity_check(
     assert not names & {"max_overrun_fraction", "max_lateness_periods", "kept_real_time"}
     assert "capacity" not in outcome.summary
     assert outcome.summary["timing"]["execution_us"]["p50"] > 0.0  # measured in lockstep too
+    assert "execution_cpu_us" not in outcome.summary["timing"]  # not on the CPU clock
 
 
 def _slow_host(monkeypatch: pytest.MonkeyPatch) -> None:

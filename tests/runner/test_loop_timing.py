@@ -123,3 +123,25 @@ def test_a_stall_counts_in_the_wall_execution_time_but_not_in_the_cpu_one() -> N
     stats = timer.stats()
     assert stats.execution_us.p50 == pytest.approx(0.8 * PERIOD * 1e6)
     assert stats.execution_cpu_us.p50 == pytest.approx(0.2 * PERIOD * 1e6)
+
+
+def test_a_timer_without_a_cpu_clock_reads_none_and_blames_nothing_on_the_machine() -> None:
+    machine = _Machine()
+    reads = 0
+
+    def wall() -> float:
+        nonlocal reads
+        reads += 1
+        return machine.clock.now()
+
+    timer = LoopTimer(machine.clock, PERIOD, 4, cpu_time=None, work_clock=wall)
+    for k in range(3):
+        timer.wait(k)
+        machine.stall(3.0 * PERIOD if k == 0 else 0.2 * PERIOD)
+        timer.work_done()
+        timer.finish(k)
+    assert reads == 6  # the wall clock only, at each wake-up and end of work
+    stats = timer.stats()
+    assert stats.execution_cpu_us is None and "execution_cpu_us" not in stats.to_dict()
+    assert stats.execution_us.max == pytest.approx(3.0 * PERIOD * 1e6)
+    assert (timer.overruns, timer.overruns_machine) == (3, 0)  # the stall and its catch-up
