@@ -4,7 +4,7 @@ through the integrity checks, stamped on arrival (that is where latency is measu
 from __future__ import annotations
 
 import select
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 
 import can
 
@@ -37,10 +37,12 @@ class CommandReceiver:
         self._fds: dict[int, str] | None = None
         self.frames_received = 0
 
-    def receive(self) -> None:
-        """Read every command frame waiting on the lane buses, stamped now."""
-        for lane, bus in self._buses.buses.items():
-            self._take(lane, pending_frames(bus))
+    def receive(self, lanes: Iterable[str] | None = None) -> None:
+        """Read every command frame waiting on the lane buses (or on those of ``lanes``
+        only), stamped now."""
+        buses = self._buses.buses
+        for lane in buses if lanes is None else lanes:
+            self._take(lane, pending_frames(buses[lane]))
 
     def _take(self, lane: str, frames: Sequence[can.Message]) -> None:
         if not frames:

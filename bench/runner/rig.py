@@ -17,7 +17,9 @@ The parts, each with one job:
 3. at phase ``1 + i``, FCC lane ``i`` reads its buses, votes, runs the laws and sends;
 4. at the last phase, the bench reads the commands back, the redundancy manager monitors
    them and drives the lane-summing mechanism, whose output is the next demand.
-   Commands of lanes that are not in the bench process are read in every cycle, as they come.
+   An inline lane's commands are read from its bus right after its step (stamped there),
+   every bus's at the manager's phase; those of lanes that are not in the bench process in
+   every cycle, as they come.
 
 The same code runs in lockstep (``SimClock``) and real time (``WallClock``): only the clock
 differs, so a lockstep run is the real-time run without the waiting.
@@ -158,8 +160,10 @@ class BenchRig:
         lanes_due = schedule.lanes_due(k)
         for lane in lanes_due:
             self.lane_outputs[lane] = self._fcc.step_lane(lane, now, self.pilot, self._qbar_pa)
-        if lanes_due or manager_due or self.waits_on_commands:
+        if manager_due or self.waits_on_commands:
             self.commands.receive()
+        elif lanes_due:  # inline lanes answer on their own buses at once: read just those
+            self.commands.receive(lanes_due)
         if manager_due:
             self._fcc.apply_faults(t_s)
             self._run_manager(t_s, now, result)
