@@ -9,7 +9,8 @@ A real-time run is preceded by a warm-up: a throwaway copy of the rig (lanes inl
 logs, no zenoh, telemetry to a socket of its own, rows to a temporary folder) runs
 ``WARM_UP_S`` of the scenario in lockstep, so the interpreter has specialised the loop's code
 and the libraries have done their first-call work before the first deadline. Without it the
-first 10-25 cycles of every real-time run overran.
+first 10-25 cycles of every real-time run overran. The helper processes start meanwhile on a
+thread of their own (``bench.runner.helper_start``); the run's rig is built after it.
 """
 
 from __future__ import annotations
@@ -40,8 +41,8 @@ from bench.runner.can_logs import CanLogProcess
 from bench.runner.capacity import PROBE_S, WARM_UP_SKIP_S, CapacityCheck, CapacityError
 from bench.runner.comparison import ShadowJob
 from bench.runner.cpu_split import CpuSplit
+from bench.runner.helper_start import HelperStart, start_helpers
 from bench.runner.loop_timing import LoopTimer, TimingStats
-from bench.runner.mcap_recording import start_recording
 from bench.runner.mcap_ticks import record_tick
 from bench.runner.process_age import process_age_s
 from bench.runner.progress import ProgressLine
@@ -166,29 +167,47 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
             reference, replay_stopped = _transient_reference(description, duration_s, options, stop)
             if isinstance(reference, ReferenceProcess):
                 stack.callback(reference.close)
-            recording = start_recording(
-                description, folder.path, mcap=options.mcap, foxglove_port=options.foxglove_port
-            )
-            if recording is not None:
-                stack.callback(recording.close)  # after the CAN logs: it gets their last frames
-            can_logs = None  # no CAN log and no recording to feed: no writer process (campaigns)
-            if scenario.can.log_formats or recording is not None:
-                can_logs = CanLogProcess(
-                    {
-                        lane: [folder.can_log_path(lane, fmt) for fmt in scenario.can.log_formats]
-                        for lane in description.lanes
-                    },
-                    tee=None if recording is None else recording.can_chunk,
-                )
-                stack.callback(can_logs.close)
-            monitor = None
-            if options.zenoh if options.zenoh is not None else scenario.zenoh.enabled:
-                endpoint = options.zenoh_endpoint or scenario.zenoh.listen[0]
+        # the helper processes start on a thread of their own while this one warms up
+        starting = HelperStart(
+            partial(
+                start_helpers,
+                description,
+                folder,
+                mcap=options.mcap,
+                foxglove_port=options.foxglove_port,
+                shadow=partial(_shadow, description, duration_s),
+            ),
+            helpers_side,
+        )
+        stack.callback(starting.close)  # after the rig, the monitor, the recorder
+        monitor = None
+        if options.zenoh if options.zenoh is not None else scenario.zenoh.enabled:
+            endpoint = options.zenoh_endpoint or scenario.zenoh.listen[0]
+            with helpers_side():
                 monitor = MonitorPublisher(scenario.name, endpoint, extra=scenario.zenoh.security)
-                stack.callback(monitor.close)
-            shadow = _shadow(description, duration_s)
-            if shadow is not None:
-                stack.callback(shadow.close)
+            stack.callback(monitor.close)
+        verdict_override: str | None = "interrupted" if replay_stopped else None
+        warm_up_cycles = 0
+        capacity: CapacityCheck | None = None
+        if mode is RunMode.REALTIME and options.warm_up and verdict_override is None:
+            try:
+                warm_up_cycles, warm_stats, measured = _warm_up(description, stop)
+            except (KeyboardInterrupt, TerminatedError):
+                verdict_override = "interrupted"  # the run's loop does not start
+            else:
+                if hosting is LaneHosting.INLINE:
+                    capacity = CapacityCheck.from_stats(
+                        "lockstep warm-up",
+                        warm_stats,
+                        measured,
+                        max_load,
+                        forced=options.force,
+                        lanes_inline=True,
+                    )
+                    if not capacity.fits and not options.force:
+                        verdict_override = "refused"  # the run's loop does not start
+        helpers = starting.result()
+        recording, can_logs, shadow = helpers.recording, helpers.can_logs, helpers.shadow
         sink = None if can_logs is None else can_logs.sink
         with helpers_side() if description.opens_threads else nullcontext():
             rig = BenchRig(
@@ -211,26 +230,6 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
         )
         recorder = RunRecorder(folder, row.columns, mirror=recording)
         stack.callback(recorder.close)
-        verdict_override: str | None = "interrupted" if replay_stopped else None
-        warm_up_cycles = 0
-        capacity: CapacityCheck | None = None
-        if mode is RunMode.REALTIME and options.warm_up and verdict_override is None:
-            try:
-                warm_up_cycles, warm_stats, measured = _warm_up(description, stop)
-            except (KeyboardInterrupt, TerminatedError):
-                verdict_override = "interrupted"  # the run's loop does not start
-            else:
-                if hosting is LaneHosting.INLINE:
-                    capacity = CapacityCheck.from_stats(
-                        "lockstep warm-up",
-                        warm_stats,
-                        measured,
-                        max_load,
-                        forced=options.force,
-                        lanes_inline=True,
-                    )
-                    if not capacity.fits and not options.force:
-                        verdict_override = "refused"  # the run's loop does not start
         if recording is not None and recording.setup.foxglove is not None:
             recording.wait_ready()  # where the live view is, and a port in use, said now
             print(f"hilbench: Foxglove live view on {recording.live_url}", file=sys.stderr)
