@@ -10,6 +10,8 @@ its default again (exec resets handled signals), as from a terminal.
 Plants and filters keep their discretised matrices in a disk cache (``plant.model_cache``);
 the suite, and every process it starts, uses a throwaway one instead of
 ``~/.cache/hilbench`` (the cache's own tests point it at their ``tmp_path``).
+
+``helper_run_gone`` feeds a run's helper process as a run killed outright would leave it.
 """
 
 from __future__ import annotations
@@ -18,8 +20,13 @@ import os
 import shutil
 import signal
 import tempfile
+from collections.abc import Callable
 
 import pytest
+
+from bench.runner.child_pipe import start_helper
+
+HelperRun = Callable[[str, bytes], tuple[int, str]]
 
 
 def pytest_configure(config: pytest.Config) -> None:
@@ -39,3 +46,29 @@ def pytest_configure(config: pytest.Config) -> None:
             os.environ["HILBENCH_CACHE_DIR"] = before
 
     config.add_cleanup(restore)
+
+
+@pytest.fixture
+def helper_run_gone() -> HelperRun:
+    """``run(module, stdin)``: start helper ``module`` (``child_pipe.start_helper``), close
+    the end of its stdout the run would read its answer from (as when the run was killed
+    before reading it), hand it ``stdin`` and end of file; its exit code and stderr."""
+
+    def run(module: str, stdin: bytes) -> tuple[int, str]:
+        process = start_helper(module)
+        assert process.stdin is not None and process.stdout is not None
+        assert process.stderr is not None
+        process.stdout.close()
+        process.stdin.write(stdin)
+        process.stdin.close()
+        try:
+            code = process.wait(timeout=120.0)
+        finally:
+            if process.poll() is None:
+                process.kill()
+                process.wait()
+        said = process.stderr.read().decode(errors="replace")
+        process.stderr.close()
+        return code, said
+
+    return run

@@ -10,6 +10,7 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import can
@@ -20,7 +21,7 @@ from bench.paths import configs_dir
 from bench.recording import read_events, read_signals
 from bench.recording.mcap_setup import WriterSetup
 from bench.recording.summary import read_summary
-from bench.runner.child_pipe import encode_chunk, start_helper
+from bench.runner.child_pipe import encode_chunk
 from links.can.idmap import ID_MAP_FILE_NAME
 
 ROW_TOPICS = ("/truth", "/ahrs/A", "/vote", "/surfaces")
@@ -151,7 +152,7 @@ def test_a_run_killed_outright_still_leaves_a_complete_readable_mcap(tmp_path: P
 
 
 def test_a_recording_process_whose_run_died_before_its_answer_still_completes_the_file(
-    tmp_path: Path,
+    tmp_path: Path, helper_run_gone: Callable[[str, bytes], tuple[int, str]]
 ) -> None:
     """The run does not wait for the recording process's ``ok`` (unless it serves the live
     view), so a run killed early is gone before the answer: its write fails with EPIPE, and
@@ -169,21 +170,11 @@ def test_a_recording_process_whose_run_died_before_its_answer_still_completes_th
     )
     rows = synthetic_rows(50, len(columns)).tolist()
     event = {"t_s": 0.25, "kind": "fault_injected", "lane": "B", "signal": "q_dps"}
-    process = start_helper("bench.recording.mcap_writer")
-    assert process.stdin is not None and process.stdout is not None
-    assert process.stderr is not None
-    process.stdout.close()  # nobody reads its answer any more, as when the run was killed
     items = [("origin", 0.0), *(("row", row) for row in rows), ("event", event)]
-    process.stdin.write(encode_chunk(setup.to_dict()) + encode_chunk(("items", items)))
-    process.stdin.close()
-    try:
-        code = process.wait(timeout=120.0)
-    finally:
-        if process.poll() is None:
-            process.kill()
-            process.wait()
-    said = process.stderr.read().decode(errors="replace")
-    process.stderr.close()
+    code, said = helper_run_gone(
+        "bench.recording.mcap_writer",
+        encode_chunk(setup.to_dict()) + encode_chunk(("items", items)),
+    )
     assert (code, said) == (0, "")
     content = read_mcap(path)
     for topic in ROW_TOPICS:

@@ -10,6 +10,7 @@ import subprocess
 import sys
 import textwrap
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import can
@@ -17,7 +18,7 @@ import pytest
 
 from bench.recording.errors import RecordingError
 from bench.runner.can_logs import CanLogProcess
-from bench.runner.child_pipe import encode_chunk, start_helper
+from bench.runner.child_pipe import encode_chunk
 from bench.runner.frame_records import FramePacker
 from bench.runner.run import RunOptions, run_scenario
 from bench.scenario.loader import load_scenario
@@ -157,7 +158,9 @@ def test_frames_handed_over_survive_the_run_being_killed(tmp_path: Path) -> None
     assert count == 1000
 
 
-def test_a_writer_whose_run_died_before_its_answer_still_writes_its_logs(tmp_path: Path) -> None:
+def test_a_writer_whose_run_died_before_its_answer_still_writes_its_logs(
+    tmp_path: Path, helper_run_gone: Callable[[str, bytes], tuple[int, str]]
+) -> None:
     """The run reads the writer's ``ok`` only at a later hand-over, so a run killed early is
     gone before it: the answer's write fails with EPIPE, and the writer must still write and
     close what it was handed (it used to die of the ``BrokenPipeError``, its logs never
@@ -165,20 +168,9 @@ def test_a_writer_whose_run_died_before_its_answer_still_writes_its_logs(tmp_pat
     path = tmp_path / "can-A.log"
     packer = FramePacker()
     packer.add(0, [_frame(index) for index in range(200)])
-    process = start_helper("bench.runner.can_log_writer")
-    assert process.stdin is not None and process.stdout is not None
-    assert process.stderr is not None
-    process.stdout.close()  # nobody reads its answer any more, as when the run was killed
-    process.stdin.write(encode_chunk([[str(path)]]) + encode_chunk(packer.take()))
-    process.stdin.close()
-    try:
-        code = process.wait(timeout=120.0)
-    finally:
-        if process.poll() is None:
-            process.kill()
-            process.wait()
-    said = process.stderr.read().decode(errors="replace")
-    process.stderr.close()
+    code, said = helper_run_gone(
+        "bench.runner.can_log_writer", encode_chunk([[str(path)]]) + encode_chunk(packer.take())
+    )
     assert (code, said) == (0, "")
     assert len(path.read_text().splitlines()) == 200
 
