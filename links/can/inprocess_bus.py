@@ -29,9 +29,9 @@ What that means for python-can users, where ``virtual`` differs:
 * ``rx_queue_size`` bounds a bus's queue by dropping its oldest frames (``virtual`` makes
   the sender wait up to its send ``timeout``, then raises); unbounded by default, as there.
 
-Threads: the send path takes no lock. It relies on ``deque.append``, ``deque.extend`` (of a
-list or tuple) and ``deque.popleft`` being atomic in CPython (with the GIL), so the bench's
-single-threaded loop needs none. Any number of threads may send; each bus is read
+Threads: the send path takes no lock. It relies on ``deque.extend`` (of a list or tuple)
+and ``deque.popleft`` being atomic in CPython (with the GIL), so the bench's single-threaded
+loop needs none. Any number of threads may send; each bus is read
 (``recv``, :meth:`InProcessBus.recv_pending`) by one thread at a time, since its wake-up flag
 is its own (``can.ThreadSafeBus`` serialises readers). A thread's frames arrive in the order
 it sent them (a ``send_batch`` together); frames sent by several threads at once arrive
@@ -115,12 +115,7 @@ class InProcessBus(can.BusABC):
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
         """Queue ``msg`` itself on every receiving bus (``timeout`` unused: never waits)."""
-        if not self._open:
-            raise self._closed()
-        for bus in self._receivers:
-            bus._queue.append(msg)
-            if bus._waiting:
-                bus._wakeup.set()
+        self.send_batch((msg,))
 
     def send_batch(self, frames: Sequence[can.Message]) -> None:
         """``send`` each of ``frames`` in order, one queue extension per receiving bus: a
