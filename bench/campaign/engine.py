@@ -7,6 +7,12 @@ tasks carry texts, so the workers need hilbench installed and nothing else). A w
 dies mid-run has its task rescheduled by Dask on another worker (the scheduler's
 ``allowed-failures``); a task that kills every worker it lands on becomes an ``error`` row.
 Ctrl-C stops submitting and cancels what is left; every finished row is already on disk.
+
+The local cluster runs with Dask's housekeeping turned down (:data:`QUIET_LOCAL_CLUSTER`): its
+defaults poll every 10-100 ms (a statistical profiler on each worker, memory monitors,
+event-loop ticks), which an idle cluster of two paid with 13 % of a core, taken from the runs on a
+machine whose cores the runs fill; quietened, 2 %. A cluster of one's own keeps its own
+configuration.
 """
 
 from __future__ import annotations
@@ -32,6 +38,20 @@ CONNECT_TIMEOUT_S = 30.0
 TASK_RETRIES = 2
 """Retries of a task that raised out of the task function (a run's own errors do not: they
 are rows); a worker's death is Dask's ``allowed-failures``, counted separately."""
+
+
+QUIET_LOCAL_CLUSTER: dict[str, object] = {
+    "distributed.worker.profile.enabled": False,  # a 10 ms sampler of the run's thread
+    "distributed.worker.memory.monitor-interval": "1s",  # 100 ms by default
+    "distributed.admin.tick.interval": "1s",  # 20 ms event-loop health checks
+    "distributed.admin.tick.cycle": "5s",
+    "distributed.admin.system-monitor.interval": "5s",  # 500 ms
+    "distributed.admin.system-monitor.disk": False,
+    "distributed.deploy.cluster-repr-interval": "10s",  # 500 ms, for notebook widgets
+    "distributed.scheduler.active-memory-manager.start": False,  # tasks share no data
+}
+"""Dask settings of the local cluster: the runs' tasks share no data and a run's own
+timing is in its row, so the cluster's sampling and monitoring are turned down."""
 
 
 class ClusterError(BenchError):
@@ -103,35 +123,37 @@ def dask_client(
     scheduler: str | None, workers: int | None, *, dashboard: bool = False
 ) -> Iterator[tuple[Any, EngineInfo]]:
     """A Dask client on a new local cluster or on ``scheduler``, and what it is."""
+    import dask.config
     import distributed
 
     from bench.campaign.worker_setup import WarmImports
 
     version = f"dask.distributed {importlib.metadata.version('distributed')}"
     if scheduler is None:
-        count = workers or os.cpu_count() or 1
-        cluster = distributed.LocalCluster(
-            n_workers=count,
-            threads_per_worker=1,
-            processes=True,
-            host="127.0.0.1",
-            dashboard_address="127.0.0.1:0" if dashboard else None,
-            silence_logs=logging.ERROR,
-        )
-        try:
-            with distributed.Client(cluster) as client:
-                client.register_plugin(WarmImports(local=True))
-                info = EngineInfo(
-                    version,
-                    cluster.scheduler_address,
-                    True,
-                    count,
-                    1,
-                    cluster.dashboard_link if dashboard else None,
-                )
-                yield client, info
-        finally:
-            cluster.close()
+        with dask.config.set(QUIET_LOCAL_CLUSTER):  # read by the cluster's parts as they start
+            count = workers or os.cpu_count() or 1
+            cluster = distributed.LocalCluster(
+                n_workers=count,
+                threads_per_worker=1,
+                processes=True,
+                host="127.0.0.1",
+                dashboard_address="127.0.0.1:0" if dashboard else None,
+                silence_logs=logging.ERROR,
+            )
+            try:
+                with distributed.Client(cluster) as client:
+                    client.register_plugin(WarmImports(local=True))
+                    info = EngineInfo(
+                        version,
+                        cluster.scheduler_address,
+                        True,
+                        count,
+                        1,
+                        cluster.dashboard_link if dashboard else None,
+                    )
+                    yield client, info
+            finally:
+                cluster.close()
         return
     try:
         client = distributed.Client(scheduler, timeout=CONNECT_TIMEOUT_S)

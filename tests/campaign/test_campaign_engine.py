@@ -19,6 +19,7 @@ import psutil
 import pytest
 from campaign_files import HARDOVER_GRID, comparable, read_rows, write_campaign
 
+from bench.campaign.engine import dask_client
 from bench.campaign.loader import load_campaign
 from bench.campaign.plan import plan_campaign
 from bench.campaign.task import run_job
@@ -63,6 +64,25 @@ def test_a_local_cluster_of_two_gives_the_rows_of_serial_runs(
     csv_lines = (out / "runs.csv").read_text().splitlines()
     assert len(csv_lines) == 7 and csv_lines[0].startswith("index,run_id,faults.0.magnitude,")
     assert not list((out / "runs").iterdir())  # every run as expected: no folder kept
+
+
+def _callback_periods_ms(dask_worker: Any = None, dask_scheduler: Any = None) -> dict[str, float]:
+    """The periodic callbacks of the Dask server this runs in, by name, in ms."""
+    server = dask_worker if dask_worker is not None else dask_scheduler
+    return {name: float(pc.callback_time) for name, pc in server.periodic_callbacks.items()}
+
+
+def test_the_local_cluster_keeps_its_housekeeping_off_the_runs_cores() -> None:
+    """Dask's defaults sample each worker's thread every 10 ms and poll memory and the event
+    loops every 20-100 ms; the local cluster's worker and scheduler wake at most once a
+    second for them."""
+    with dask_client(None, 1) as (client, _info):
+        (worker,) = client.run(_callback_periods_ms).values()
+        scheduler = client.run_on_scheduler(_callback_periods_ms)
+    assert "profile" not in worker
+    assert min(worker.values()) >= 1000.0, worker
+    assert scheduler["tick"] >= 1000.0 and scheduler["monitor"] >= 1000.0, scheduler
+    assert not [name for name in scheduler if name.startswith("amm")], scheduler
 
 
 def _free_port() -> int:
