@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import pkgutil
+import os
 import sys
 from collections.abc import Sequence
 from types import ModuleType
@@ -21,10 +21,18 @@ USER_INPUT_ERRORS = (AircraftConfigError, LinkConfigurationError, BenchError)
 
 
 def command_names() -> list[str]:
-    """Subcommand names: every module in ``bench.commands``, so a new file is a new command."""
+    """Subcommand names: every module in ``bench.commands``, so a new file is a new command.
+
+    Read from the folder itself: ``pkgutil.iter_modules`` would import ``inspect`` for it,
+    7 ms of every start."""
     from bench import commands
 
-    return sorted(info.name for info in pkgutil.iter_modules(commands.__path__))
+    return sorted(
+        name.removesuffix(".py")
+        for folder in commands.__path__
+        for name in os.listdir(folder)
+        if name.endswith(".py") and not name.startswith("_")
+    )
 
 
 def _command_module(name: str) -> ModuleType:

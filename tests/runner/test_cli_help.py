@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import pkgutil
 import subprocess
 import sys
 
 import pytest
 
+from bench import commands
 from bench.cli import command_names, main
 from bench.paths import configs_dir
 
@@ -29,6 +31,12 @@ def test_top_level_help_lists_every_command_and_loads_no_heavy_library() -> None
     for name in command_names():
         assert name in result.stdout
     assert "LOADED []" in result.stdout
+
+
+def test_the_commands_are_the_modules_of_bench_commands() -> None:
+    modules = sorted(info.name for info in pkgutil.iter_modules(commands.__path__))
+    assert command_names() == modules
+    assert {"run", "bench", "campaign", "report"} <= set(modules)
 
 
 @pytest.mark.parametrize(("command", "folder"), [("modes", "aircraft"), ("run", "scenarios")])
