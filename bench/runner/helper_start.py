@@ -1,11 +1,13 @@
-"""The run's helper processes (MCAP recording, CAN log writer, no-SAS shadow), started on a
-thread of their own while the run's own thread warms up.
+"""The run's helpers (the zenoh monitor's session; the MCAP recording, CAN log writer and
+no-SAS shadow processes), started on a thread of their own while the run's own thread warms
+up.
 
 Starting a process blocks the thread that starts it until the child has begun the new
 program, and on this shared 2-core machine that wait was 0.4-55 ms a process, at random (the
 child waits for a CPU). In a thread of its own the waits overlap the warm-up instead of
 adding to the time before the first cycle; the thread takes the helpers' side of the CPU
-split, so the processes it starts keep off the loop's CPU.
+split, so the processes it starts, and zenoh's threads, keep off the loop's CPU. Opening the
+monitor's zenoh session took 8-15 ms of the run's own thread before it moved here.
 """
 
 from __future__ import annotations
@@ -20,13 +22,15 @@ from bench.run_description import RunDescription
 from bench.runner.can_logs import CanLogProcess
 from bench.runner.mcap_recording import start_recording
 from bench.runner.shadow_process import ShadowProcess
+from links.zenoh.monitor import MonitorPublisher
 
 ShadowStart = Callable[[], ShadowProcess | None]
+MonitorStart = Callable[[], MonitorPublisher]
 
 
 class RunHelpers:
-    """The helper processes of one run; :meth:`close` ends them, shadow first, the recording
-    last (it gets the CAN logs' last frames)."""
+    """The helpers of one run; :meth:`close` ends them, shadow first, the recording after the
+    CAN log writer (it gets the CAN logs' last frames), the monitor last."""
 
     def __init__(
         self,
@@ -34,10 +38,12 @@ class RunHelpers:
         can_logs: CanLogProcess | None,
         shadow: ShadowProcess | None,
         closing: ExitStack,
+        monitor: MonitorPublisher | None = None,
     ) -> None:
         self.recording = recording
         self.can_logs = can_logs
         self.shadow = shadow
+        self.monitor = monitor
         self._closing = closing
 
     def close(self) -> None:
@@ -52,12 +58,17 @@ def start_helpers(
     mcap: bool | None,
     foxglove_port: int | None,
     shadow: ShadowStart,
+    monitor: MonitorStart | None = None,
 ) -> RunHelpers:
-    """Start the run's helpers: the recording process (when it records MCAP or serves
-    Foxglove), the CAN log writer (when there are logs to write or a recording to feed) and
-    the shadow ``shadow()`` gives. If one fails to start, those started are closed first."""
+    """Start the run's helpers: the monitor ``monitor()`` opens (first: an address in use
+    stops the start before any process), the recording process (when it records MCAP or
+    serves Foxglove), the CAN log writer (when there are logs to write or a recording to feed)
+    and the shadow ``shadow()`` gives. If one fails to start, those started are closed first."""
     scenario = description.scenario
     with ExitStack() as closing:
+        publisher = None if monitor is None else monitor()
+        if publisher is not None:
+            closing.callback(publisher.close)
         recording = start_recording(
             description, folder.path, mcap=mcap, foxglove_port=foxglove_port
         )
@@ -76,7 +87,7 @@ def start_helpers(
         started = shadow()
         if started is not None:
             closing.callback(started.close)
-        return RunHelpers(recording, can_logs, started, closing.pop_all())
+        return RunHelpers(recording, can_logs, started, closing.pop_all(), publisher)
 
 
 class HelperStart:

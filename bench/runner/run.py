@@ -167,7 +167,15 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
             reference, replay_stopped = _transient_reference(description, duration_s, options, stop)
             if isinstance(reference, ReferenceProcess):
                 stack.callback(reference.close)
-        # the helper processes start on a thread of their own while this one warms up
+        monitor_start = None
+        if options.zenoh if options.zenoh is not None else scenario.zenoh.enabled:
+            monitor_start = partial(
+                MonitorPublisher,
+                scenario.name,
+                options.zenoh_endpoint or scenario.zenoh.listen[0],
+                extra=scenario.zenoh.security,
+            )
+        # the helpers start on a thread of their own while this one warms up
         starting = HelperStart(
             partial(
                 start_helpers,
@@ -176,16 +184,11 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
                 mcap=options.mcap,
                 foxglove_port=options.foxglove_port,
                 shadow=partial(_shadow, description, duration_s),
+                monitor=monitor_start,
             ),
             helpers_side,
         )
-        stack.callback(starting.close)  # after the rig, the monitor, the recorder
-        monitor = None
-        if options.zenoh if options.zenoh is not None else scenario.zenoh.enabled:
-            endpoint = options.zenoh_endpoint or scenario.zenoh.listen[0]
-            with helpers_side():
-                monitor = MonitorPublisher(scenario.name, endpoint, extra=scenario.zenoh.security)
-            stack.callback(monitor.close)
+        stack.callback(starting.close)  # after the rig and the recorder
         verdict_override: str | None = "interrupted" if replay_stopped else None
         warm_up_cycles = 0
         capacity: CapacityCheck | None = None
@@ -208,6 +211,7 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
                         verdict_override = "refused"  # the run's loop does not start
         helpers = starting.result()
         recording, can_logs, shadow = helpers.recording, helpers.can_logs, helpers.shadow
+        monitor = helpers.monitor
         sink = None if can_logs is None else can_logs.sink
         with helpers_side() if description.opens_threads else nullcontext():
             rig = BenchRig(

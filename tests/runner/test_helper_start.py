@@ -3,9 +3,11 @@ an error of theirs reaches the caller, and whatever started is closed."""
 
 from __future__ import annotations
 
+import socket
 import threading
 from collections.abc import Iterator
 from contextlib import ExitStack, contextmanager, nullcontext
+from functools import partial
 from pathlib import Path
 
 import pytest
@@ -16,6 +18,7 @@ from bench.recording.errors import RecordingError
 from bench.run_description import describe
 from bench.runner.helper_start import HelperStart, RunHelpers, start_helpers
 from bench.scenario.loader import load_scenario
+from links.zenoh.monitor import MonitorPublisher
 
 
 def _helpers(closed: list[str]) -> RunHelpers:
@@ -77,3 +80,48 @@ def test_a_helper_that_cannot_start_closes_those_started_before_it(tmp_path: Pat
     assert len(list((tmp_path / "run").glob("can-*.asc"))) == 3
     for log in (tmp_path / "run").glob("can-*.asc"):
         assert log.read_text().rstrip().endswith("End TriggerBlock")  # the writer stopped
+
+
+def _free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port: int = probe.getsockname()[1]
+        return port
+
+
+def test_the_monitor_opens_first_on_the_helpers_thread_and_closes_if_a_later_helper_fails(
+    tmp_path: Path,
+) -> None:
+    description = describe(load_scenario("triplex_pitch_sas"))
+    folder = RunFolder.create(description.scenario.name, out=tmp_path / "run")
+    port = _free_port()
+    opened: list[tuple[MonitorPublisher, int]] = []
+
+    def monitor() -> MonitorPublisher:
+        publisher = MonitorPublisher("helpers", f"tcp/127.0.0.1:{port}")
+        opened.append((publisher, threading.get_ident()))
+        return publisher
+
+    def failing_shadow() -> None:
+        assert opened  # the monitor came first
+        raise RecordingError("the shadow could not start")
+
+    start = partial(
+        start_helpers,
+        description,
+        folder,
+        mcap=False,
+        foxglove_port=None,
+        shadow=failing_shadow,
+        monitor=monitor,
+    )
+    starting = HelperStart(start, nullcontext)
+    with pytest.raises(RecordingError, match="shadow"):
+        starting.result()
+    ((publisher, thread),) = opened
+    try:
+        assert thread != threading.get_ident() and publisher.role == "hub"
+        with pytest.raises(ConnectionRefusedError):  # its session closed: nothing listens
+            socket.create_connection(("127.0.0.1", port), timeout=5.0).close()
+    finally:
+        publisher.close()  # harmless when closed already
