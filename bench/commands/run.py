@@ -110,6 +110,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the scenario; exit 0 pass, 1 fail or interrupted, 2 bad input."""
+    from bench.runner.collector import collection_paused
+
+    with collection_paused():  # the start-up makes no garbage worth a collection
+        return _run(args)
+
+
+def _run(args: argparse.Namespace) -> int:
     from bench.recording.jsonable import to_jsonable
     from bench.runner.run import RunOptions, run_scenario
     from bench.scenario.loader import load_scenario

@@ -15,15 +15,14 @@ thread of their own (``bench.runner.helper_start``); the run's rig is built afte
 
 from __future__ import annotations
 
-import gc
 import math
 import socket
 import sys
 import tempfile
 import time
 from collections import deque
-from collections.abc import Callable, Iterator
-from contextlib import ExitStack, contextmanager, nullcontext
+from collections.abc import Callable
+from contextlib import ExitStack, nullcontext
 from functools import partial
 from pathlib import Path
 from typing import Any
@@ -39,6 +38,7 @@ from bench.recording.mcap_process import RecordingProcess
 from bench.run_description import RunDescription, describe
 from bench.runner.can_logs import CanLogProcess
 from bench.runner.capacity import PROBE_S, WARM_UP_SKIP_S, CapacityCheck, CapacityError
+from bench.runner.collector import setup_frozen
 from bench.runner.comparison import ShadowJob
 from bench.runner.cpu_split import CpuSplit
 from bench.runner.helper_start import HelperStart, start_helpers
@@ -108,23 +108,6 @@ class RunOutcome(msgspec.Struct):
     summary: dict[str, Any]
     folder: Path
     exit_code: int
-
-
-@contextmanager
-def _setup_frozen() -> Iterator[None]:
-    """Keep the garbage collector off everything built before the loop while it runs.
-
-    A full collection walks every tracked object: with the libraries and the rig loaded one
-    took 90 ms here, ninety late 1 ms cycles. Frozen, a collection sees only what the run
-    itself allocated since. Nothing is collected first: that would be the same full pass at
-    every start, to free the few reference cycles that imports and the warm-up leave behind
-    (they are freed by the first full collection after the run instead).
-    """
-    gc.freeze()
-    try:
-        yield
-    finally:
-        gc.unfreeze()
 
 
 def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunOutcome:
@@ -237,7 +220,7 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> RunO
         if recording is not None and recording.setup.foxglove is not None:
             recording.wait_ready()  # where the live view is, and a port in use, said now
             print(f"hilbench: Foxglove live view on {recording.live_url}", file=sys.stderr)
-        stack.enter_context(_setup_frozen())
+        stack.enter_context(setup_frozen())
         loop = _RunLoop(
             rig,
             clock,
@@ -430,7 +413,7 @@ def _warm_up(description: RunDescription, stop: StopRequest) -> tuple[int, Timin
             None,
             stop,
         )
-        with _setup_frozen():  # as the run's loop will be
+        with setup_frozen():  # as the run's loop will be
             loop.run()
         loop.finish()
         skip = min(round(WARM_UP_SKIP_S / rig.schedule.dt_s), loop.completed - 1)
