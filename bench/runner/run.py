@@ -9,8 +9,10 @@ A real-time run is preceded by a warm-up: a throwaway copy of the rig (lanes inl
 logs, no zenoh, telemetry to a socket of its own, rows to a temporary folder) runs
 ``WARM_UP_S`` of the scenario in lockstep, so the interpreter has specialised the loop's code
 and the libraries have done their first-call work before the first deadline. Without it the
-first 10-25 cycles of every real-time run overran. The helper processes start meanwhile on a
-thread of their own (``bench.runner.helper_start``); the run's rig is built after it.
+first 10-25 cycles of every real-time run overran. The helpers (the zenoh monitor, the
+helper processes) start meanwhile on a thread of their own (``bench.runner.helper_start``);
+the run's rig is built after it. Python's garbage collector runs only inside the loops
+(``bench.runner.collector``).
 """
 
 from __future__ import annotations
