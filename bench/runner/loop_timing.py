@@ -115,9 +115,12 @@ class LoopTimer:
         self._clock = clock
         self._period_s = period_s
         self._start_s = clock.now()
-        self._lateness_s = np.zeros(max(max_cycles, 1))
-        self._execution_s = np.zeros(max(max_cycles, 1))
-        self._execution_cpu_s = np.zeros(max(max_cycles, 1))
+        # written through now (``np.zeros`` would leave the pages to the first write): the
+        # run's memory is its own before the first cycle, with no page fault every 512
+        # cycles of the loop
+        self._lateness_s = np.full(max(max_cycles, 1), 0.0)
+        self._execution_s = np.full(max(max_cycles, 1), 0.0)
+        self._execution_cpu_s = np.full(max(max_cycles, 1), 0.0)
         self._work_clock = work_clock
         self._work_start_s = 0.0
         self._executed = 0

@@ -19,6 +19,7 @@ command per sample is counted (later ones computed from the same sample are ``du
 from __future__ import annotations
 
 import math
+from array import array
 
 import msgspec
 
@@ -38,13 +39,15 @@ class LatencyStats(msgspec.Struct, frozen=True):
 
 
 class _Matches:
-    """The latencies counted at one point of a command's way (received, or applied)."""
+    """The latencies counted at one point of a command's way (received, or applied), as
+    plain doubles: 8 bytes each where a list of floats took 32, for the 1 200 a second a
+    triplex run counts (2.3 MB a minute as a list)."""
 
     __slots__ = ("duplicates", "latencies", "matched", "unmatched")
 
     def __init__(self) -> None:
         self.matched = [True] * CODE_MODULUS
-        self.latencies: list[float] = []
+        self.latencies = array("d")
         self.unmatched = 0
         self.duplicates = 0
 

@@ -68,3 +68,26 @@ def test_application_is_counted_apart_from_arrival_once_per_sample() -> None:
     assert tracker.latencies("A", applied=True) == [pytest.approx(0.004)]
     tracker.note_sample_sent("A", 556, 20.0)  # the slot of 300 again, a new sample
     assert tracker.note_command_applied("A", 556, 20.002) == pytest.approx(0.002)
+
+
+def test_a_long_run_keeps_its_latencies_in_eight_bytes_each() -> None:
+    """A triplex run counts 1 200 latencies a second; kept as Python floats in a list they
+    took 32 bytes each (2.3 MB a minute of growth), as doubles 8."""
+    import tracemalloc
+
+    tracker = LatencyTracker()
+    tracker.note_sample_sent("A", 0, 0.0)  # the lane's ring exists before the count starts
+    count = 20_000
+    tracemalloc.start()
+    try:
+        before, _ = tracemalloc.get_traced_memory()
+        for seq in range(1, count + 1):
+            t_s = seq * 0.005
+            tracker.note_sample_sent("A", seq, t_s)
+            tracker.note_command_received("A", seq % 256, t_s + 0.001 + (seq % 7) * 1e-4)
+        grown, _ = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert tracker.stats("A").n == count
+    assert grown - before < 12 * count  # 8 bytes a latency and the array's spare room
+    assert tracker.stats("A").p50_s == pytest.approx(0.0013, abs=1e-12)  # 1 ms + 3 x 0.1 ms
