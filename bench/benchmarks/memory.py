@@ -52,8 +52,8 @@ def measure(profile: BenchProfile) -> list[BenchRow]:
         BenchRow(
             f"peak RSS, {profile.memory_s:g} s real-time run",
             "MiB",
-            finite(run["maxrss_kib"] / 1024),
-            finite(idle["maxrss_kib"] / 1024),
+            finite(run["peak_rss_kib"] / 1024),
+            finite(idle["peak_rss_kib"] / 1024),
             "same imports, idle",
         ),
         BenchRow(

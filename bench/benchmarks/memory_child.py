@@ -2,14 +2,19 @@
 
 Runs the default scenario in real time for ``S`` seconds (or, with ``--idle``, imports the
 same modules and sleeps: the baseline) while a thread samples ``/proc/self/statm``; prints
-JSON with ``ru_maxrss`` (KiB) and the ``(t, rss_bytes)`` samples.
+JSON with the peak RSS (KiB) and the ``(t, rss_bytes)`` samples.
+
+The peak is the kernel's high-water mark of this program's memory (``VmHWM``), not
+``ru_maxrss``: Linux carries into that the RSS of the process the child was forked from,
+before its ``exec``, so a child of a ``hilbench bench`` that had grown to 116 MiB reported
+116 MiB whatever it used itself (the run 84 MiB and the idle child 61 MiB, started from a
+small parent).
 """
 
 from __future__ import annotations
 
 import json
 import os
-import resource
 import sys
 import threading
 import time
@@ -24,6 +29,15 @@ SAMPLE_PERIOD_S = 0.1
 def _rss_bytes() -> int:
     with open("/proc/self/statm", encoding="ascii") as statm:
         return int(statm.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+
+def _peak_rss_kib() -> int:
+    """This program's peak resident set, from ``/proc/self/status`` (``VmHWM``, in kB)."""
+    with open("/proc/self/status", encoding="ascii") as status:
+        for line in status:
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1])
+    raise RuntimeError("no VmHWM in /proc/self/status")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -46,8 +60,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         run_rig(DEFAULT_SCENARIO, RunMode.REALTIME, duration_s)
     stop.set()
     sampler.join()
-    maxrss_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    print(json.dumps({"maxrss_kib": maxrss_kib, "samples": samples}))
+    print(json.dumps({"peak_rss_kib": _peak_rss_kib(), "samples": samples}))
     return 0
 
 
