@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import socket
 import threading
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import ExitStack, contextmanager, nullcontext
 from functools import partial
 from pathlib import Path
@@ -82,19 +82,12 @@ def test_a_helper_that_cannot_start_closes_those_started_before_it(tmp_path: Pat
         assert log.read_text().rstrip().endswith("End TriggerBlock")  # the writer stopped
 
 
-def _free_port() -> int:
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        port: int = probe.getsockname()[1]
-        return port
-
-
 def test_the_monitor_opens_first_on_the_helpers_thread_and_closes_if_a_later_helper_fails(
-    tmp_path: Path,
+    tmp_path: Path, free_port: Callable[..., int]
 ) -> None:
     description = describe(load_scenario("triplex_pitch_sas"))
     folder = RunFolder.create(description.scenario.name, out=tmp_path / "run")
-    port = _free_port()
+    port = free_port()
     opened: list[tuple[MonitorPublisher, int]] = []
 
     def monitor() -> MonitorPublisher:
